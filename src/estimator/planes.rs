@@ -1,0 +1,189 @@
+//! Photon planes: Q-B0D and Q-B1D (Bitterli & Jarosz 2017, Sec. 5; supplement Sec. 1).
+
+use glam::DVec3;
+
+use super::{Contribution, Edge, Medium, at_point};
+use crate::control_variate::{ChordSampling, estimate};
+use crate::geometry::{Affine, Parallelogram, Segment};
+use crate::math;
+use crate::phase::Phase;
+
+/// A photon plane `x + α t_a w_a + β t_b w_b`, `α, β ∈ [0, 1]`, swept from the photon
+/// vertex `x` along two path segments, with the weight `Φ` before the first swept
+/// distance.
+///
+/// For a short–short plane from vertices `x_{l−2}, x_{l−1}` (`DESIGN.md`): `a` is
+/// segment `l−2` with its actual length `t_{l−2}`, `b` is segment `l−1` with its
+/// *unclamped* sampled length `ℓ_{l−1}`, both short. A point of the plane can then be
+/// hidden from its point on edge `a`: the estimators ask the visibility closure for
+/// `(x + α a, w_b, β t_b)`.
+///
+/// The frame is precomputed at construction, as a renderer does once per primitive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhotonPlane {
+    frame: Parallelogram,
+    a: Edge,
+    b: Edge,
+    weight: f64,
+    /// `|w_a × w_b|`.
+    sin_ab: f64,
+}
+
+impl PhotonPlane {
+    /// A plane, checked.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for non-finite input, non-unit directions (beyond 1e-9), a negative
+    /// weight, or a degenerate parallelogram: an edge of zero length or edges parallel
+    /// to within 1e-12 rad ([`Parallelogram::new`]). A renderer falls back to the
+    /// beam along `a` for such a sample.
+    #[must_use]
+    pub fn new(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
+        if !(a.is_valid() && b.is_valid() && weight >= 0.0 && weight.is_finite()) {
+            return None;
+        }
+        let frame = Parallelogram::new(origin, a.vector(), b.vector())?;
+        let sin_ab = frame.area() / (a.length * b.length);
+        Some(Self {
+            frame,
+            a,
+            b,
+            weight,
+            sin_ab,
+        })
+    }
+
+    /// The parallelogram and its frame.
+    #[inline]
+    #[must_use]
+    pub fn frame(&self) -> &Parallelogram {
+        &self.frame
+    }
+
+    /// The first edge.
+    #[inline]
+    #[must_use]
+    pub fn edge_a(&self) -> Edge {
+        self.a
+    }
+
+    /// The second edge.
+    #[inline]
+    #[must_use]
+    pub fn edge_b(&self) -> Edge {
+        self.b
+    }
+
+    /// The weight `Φ`.
+    #[inline]
+    #[must_use]
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    /// The Q-B1D Jacobian `|w_a × w_b|`.
+    #[inline]
+    #[must_use]
+    pub fn area_jacobian(&self) -> f64 {
+        self.sin_ab
+    }
+
+    /// The visibility query for the plane point `(α, β)`: from its point on edge `a`
+    /// along `w_b` for `β t_b`.
+    #[inline]
+    fn shadow_ray(&self, alpha: f64, beta: f64) -> (DVec3, DVec3, f64) {
+        let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
+        (
+            self.frame.origin() + self.frame.edge_a() * alpha,
+            self.b.dir,
+            beta * self.b.length,
+        )
+    }
+
+    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β`.
+    #[inline]
+    fn edge_exponent(&self, alpha: f64, beta: f64) -> f64 {
+        self.a.decay * self.a.length * alpha + self.b.decay * self.b.length * beta
+    }
+}
+
+/// Q-B0D, the unblurred photon plane: where the segment crosses the plane at `y(s)`
+/// with plane coordinates `(α, β)`,
+/// `σ_s² f_p(w_b · −w_c) Tr(s) T(α, β) V Φ / |(w_a × w_b) · w_c|`,
+/// `T = e^{−(k_a t_a α + k_b t_b β)}` (1 for short edges).
+///
+/// Bitterli & Jarosz 2017 (the unblurred plane estimator). One visibility query per crossing;
+/// an occluded crossing gives `Some` with value 0.
+///
+/// # Numerics
+///
+/// `None` if the segment misses the plane, lies in it, or the Jacobian is so small
+/// (a ray grazing the plane at ~1e-300 rad) that the value overflows.
+#[inline]
+pub fn qb0d<P: Phase>(
+    medium: &Medium<P>,
+    plane: &PhotonPlane,
+    seg: &Segment,
+    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
+    let hit = plane.frame.hit(seg)?;
+    let jacobian = plane.sin_ab * seg.dir().dot(plane.frame.normal()).abs();
+    let (o, w, t) = plane.shadow_ray(hit.alpha, hit.beta);
+    if !visible(o, w, t) {
+        return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
+    }
+    let sigma_s = medium.sigma_s();
+    let phase = medium.camera_phase(plane.b.dir, seg.dir())?;
+    let throughput =
+        math::exp(-(medium.sigma_t() * hit.s + plane.edge_exponent(hit.alpha, hit.beta)));
+    let value = sigma_s * sigma_s * phase * throughput * plane.weight / jacobian;
+    Contribution::finite(value, at_point(hit.s), jacobian, 1)
+}
+
+/// Q-B1D, the photon plane blurred by a box of half-width `r` along its normal:
+/// `σ_s² f_p(w_b · −w_c) Φ / (2r |w_a × w_b|) · ∫_{s−}^{s+} V(s) T(s) Tr(s) ds` over the
+/// chord `[s−, s+]` of the segment through the slab.
+///
+/// Bitterli & Jarosz 2017, Eq. 17; the chord integral by the supplement's control
+/// variate (Eq. 10) or naively, with `u.len()` uniform samples and one visibility
+/// query each. The edge throughput `T(s)` of long edges is integrated exactly (it is
+/// affine in the exponent), not frozen at the chord's centre.
+///
+/// # Numerics
+///
+/// `None` if the segment misses the slab, `r` is not positive, `u` is empty or leaves
+/// `[0, 1)`, or the value overflows. A segment parallel to the plane gets all of its
+/// range inside the slab or none.
+#[inline]
+pub fn qb1d<P: Phase>(
+    medium: &Medium<P>,
+    plane: &PhotonPlane,
+    seg: &Segment,
+    r: f64,
+    u: &[f64],
+    sampling: ChordSampling,
+    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
+    let slab = plane.frame.slab_chord(seg, r)?;
+    let (alpha, beta) = (slab.alpha, slab.beta);
+    let exponent = Affine {
+        at0: plane.edge_exponent(alpha.at0, beta.at0),
+        rate: medium.sigma_t() + plane.edge_exponent(alpha.rate, beta.rate),
+    };
+    let integral = estimate(
+        exponent,
+        slab.chord,
+        u,
+        |s| {
+            let (o, w, t) = plane.shadow_ray(alpha.at(s), beta.at(s));
+            visible(o, w, t)
+        },
+        sampling,
+    )?;
+    let sigma_s = medium.sigma_s();
+    let phase = medium.camera_phase(plane.b.dir, seg.dir())?;
+    let value =
+        sigma_s * sigma_s * phase * plane.weight * integral.value / (2.0 * r * plane.sin_ab);
+    Contribution::finite(value, slab.chord, plane.sin_ab, integral.shadow_rays)
+}

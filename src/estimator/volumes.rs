@@ -1,0 +1,188 @@
+//! Photon volumes: V-P0D and V-B (Bitterli & Jarosz 2017; the chord control variate
+//! that the supplement only suggests for volumes, Sec. 1).
+
+use glam::DVec3;
+
+use super::{Contribution, Edge, Medium, at_point};
+use crate::control_variate::{ChordSampling, estimate};
+use crate::geometry::{Affine, Parallelepiped, Segment};
+use crate::math;
+use crate::phase::Phase;
+
+/// A photon volume `x + α t_a w_a + β t_b w_b + γ t_d w_d`, `α, β, γ ∈ [0, 1]`, swept
+/// along three photon path segments, with the weight `Φ` before the first swept
+/// distance.
+///
+/// A point of the volume is reached from edge `a` along `w_b`, then along `w_d`: the
+/// estimators ask the visibility closure for both legs, `(x + α a, w_b, β t_b)` and
+/// then `(x + α a + β b, w_d, γ t_d)`, the second only if the first is clear.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhotonVolume {
+    frame: Parallelepiped,
+    edges: [Edge; 3],
+    weight: f64,
+    /// `|det[w_a, w_b, w_d]|`.
+    det: f64,
+}
+
+impl PhotonVolume {
+    /// A volume, checked.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for non-finite input, non-unit directions (beyond 1e-9), a negative
+    /// weight, or a degenerate parallelepiped: an edge of zero length or
+    /// `|det[w_a, w_b, w_d]| ≤ 1e-12` ([`Parallelepiped::new`]). A renderer falls back
+    /// to the plane spanned by `a`, `b` for such a sample.
+    #[must_use]
+    pub fn new(origin: DVec3, a: Edge, b: Edge, d: Edge, weight: f64) -> Option<Self> {
+        let edges = [a, b, d];
+        if !(edges.iter().all(Edge::is_valid) && weight >= 0.0 && weight.is_finite()) {
+            return None;
+        }
+        let frame = Parallelepiped::new(origin, a.vector(), b.vector(), d.vector())?;
+        let det = frame.volume() / (a.length * b.length * d.length);
+        Some(Self {
+            frame,
+            edges,
+            weight,
+            det,
+        })
+    }
+
+    /// The parallelepiped and its frame.
+    #[inline]
+    #[must_use]
+    pub fn frame(&self) -> &Parallelepiped {
+        &self.frame
+    }
+
+    /// The edges `[a, b, d]`.
+    #[inline]
+    #[must_use]
+    pub fn edges(&self) -> [Edge; 3] {
+        self.edges
+    }
+
+    /// The weight `Φ`.
+    #[inline]
+    #[must_use]
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    /// The Jacobian `|det[w_a, w_b, w_d]|`.
+    #[inline]
+    #[must_use]
+    pub fn jacobian(&self) -> f64 {
+        self.det
+    }
+
+    /// Visibility of the volume point at local coordinates `c`: both legs. Returns
+    /// whether it is visible and how many queries were made.
+    #[inline]
+    fn visibility(
+        &self,
+        c: [f64; 3],
+        visible: &mut impl FnMut(DVec3, DVec3, f64) -> bool,
+    ) -> (bool, u32) {
+        let [alpha, beta, gamma] = c.map(|x| x.clamp(0.0, 1.0));
+        let [a, b, d] = self.edges;
+        let on_a = self.frame.origin() + a.vector() * alpha;
+        if !visible(on_a, b.dir, beta * b.length) {
+            return (false, 1);
+        }
+        (
+            visible(on_a + b.vector() * beta, d.dir, gamma * d.length),
+            2,
+        )
+    }
+
+    /// The exponent `Σ k_i t_i c_i` of the edges' distance throughput.
+    #[inline]
+    fn edge_exponent(&self, c: [f64; 3]) -> f64 {
+        let [a, b, d] = self.edges;
+        a.decay * a.length * c[0] + b.decay * b.length * c[1] + d.decay * d.length * c[2]
+    }
+}
+
+/// V-P0D: a photon volume's contribution at a camera point `y(s)` inside it,
+/// `σ_s³ f_p(w_d · −w_c) T V Φ / |det[w_a, w_b, w_d]| · Tr(s)/p(s)`.
+///
+/// `camera = (s, Tr(s)/p(s))` as in [`pp3d`](super::pp3d). Up to two visibility
+/// queries; an occluded point gives `Some` with value 0.
+///
+/// # Numerics
+///
+/// `None` if `y(s)` is outside the volume (faces inclusive) or `s` outside the
+/// segment, or the camera weight is negative or non-finite.
+#[inline]
+pub fn vp0d<P: Phase>(
+    medium: &Medium<P>,
+    volume: &PhotonVolume,
+    seg: &Segment,
+    camera: (f64, f64),
+    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
+    let (s, weight) = camera;
+    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0) {
+        return None;
+    }
+    let c = volume.frame.coordinates(seg.at(s));
+    if !c.iter().all(|x| (0.0..=1.0).contains(x)) {
+        return None;
+    }
+    let (seen, rays) = volume.visibility(c, &mut visible);
+    if !seen {
+        return Contribution::finite(0.0, at_point(s), volume.det, rays);
+    }
+    let sigma_s = medium.sigma_s();
+    let phase = medium.camera_phase(volume.edges[2].dir, seg.dir())?;
+    let throughput = math::exp(-volume.edge_exponent(c));
+    let value =
+        sigma_s * sigma_s * sigma_s * phase * throughput * volume.weight * weight / volume.det;
+    Contribution::finite(value, at_point(s), volume.det, rays)
+}
+
+/// V-B: a photon volume integrated along the chord of the segment through it,
+/// `σ_s³ f_p(w_d · −w_c) Φ / |det[w_a, w_b, w_d]| · ∫_{s−}^{s+} V(s) T(s) Tr(s) ds`,
+/// with the chord integral by the control variate (or naively), as for
+/// [`qb1d`](super::qb1d).
+///
+/// # Numerics
+///
+/// `None` if the segment misses the volume, `u` is empty or leaves `[0, 1)`, or the
+/// value overflows.
+#[inline]
+pub fn vb<P: Phase>(
+    medium: &Medium<P>,
+    volume: &PhotonVolume,
+    seg: &Segment,
+    u: &[f64],
+    sampling: ChordSampling,
+    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
+    let bc = volume.frame.chord(seg)?;
+    let at0 = bc.coords.map(|c| c.at0);
+    let rate = bc.coords.map(|c| c.rate);
+    let exponent = Affine {
+        at0: volume.edge_exponent(at0),
+        rate: medium.sigma_t() + volume.edge_exponent(rate),
+    };
+    let mut rays = 0;
+    let integral = estimate(
+        exponent,
+        bc.chord,
+        u,
+        |s| {
+            let (seen, n) = volume.visibility(bc.coords.map(|c| c.at(s)), &mut visible);
+            rays += n;
+            seen
+        },
+        sampling,
+    )?;
+    let sigma_s = medium.sigma_s();
+    let phase = medium.camera_phase(volume.edges[2].dir, seg.dir())?;
+    let value = sigma_s * sigma_s * sigma_s * phase * volume.weight * integral.value / volume.det;
+    Contribution::finite(value, bc.chord, volume.det, rays)
+}

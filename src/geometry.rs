@@ -1,0 +1,726 @@
+//! Camera segments, chords, and the geometric queries of the estimators: ray–plane hits,
+//! chords through slabs, parallelepipeds, balls and cylinders, closest approaches.
+//!
+//! Every query subtracts the primitive's origin from the segment's first, so it works
+//! in the primitive's local frame: a feature of size 1e-3 at coordinates 1e6 keeps
+//! about 1e-7 relative accuracy, which is what the inputs themselves carry (their ulp is
+//! about 1e-10). A coordinate that is constant along the segment (a ray parallel to a
+//! face) is tested exactly, so the chord is then all of the segment or nothing.
+
+use glam::DVec3;
+
+/// Edges whose normalised cross product (the sine of the angle between them) or whose
+/// normalised determinant falls to this value or below are degenerate: the primitive
+/// has no area or volume that f64 can resolve. At the limit the normal still carries
+/// about 4 correct digits.
+pub const DEGENERACY_THRESHOLD: f64 = 1e-12;
+
+/// A camera segment `y(s) = o + s w_c`, `s ∈ [s_min, s_max]`, with `w_c` unit and
+/// pointing away from the camera.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::Segment;
+/// let seg = Segment::new(DVec3::ZERO, DVec3::X, 0.0, 2.0).unwrap();
+/// assert_eq!(seg.at(1.5), DVec3::new(1.5, 0.0, 0.0));
+/// assert!(Segment::new(DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), 0.0, 1.0).is_none());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    origin: DVec3,
+    dir: DVec3,
+    s_min: f64,
+    s_max: f64,
+}
+
+impl Segment {
+    /// A segment, checked.
+    ///
+    /// # Numerics
+    ///
+    /// `None` unless everything is finite, `0 ≤ s_min ≤ s_max` (parameters are
+    /// distances from the camera vertex `o`, so that `Tr(s)` is the camera
+    /// transmittance) and `dir` is unit to
+    /// `|dir·dir − 1| ≤ 1e-9` (a normalised f64 vector is unit to about 1e-16; the
+    /// parameters `s` are distances only for unit directions).
+    #[inline]
+    #[must_use]
+    pub fn new(origin: DVec3, dir: DVec3, s_min: f64, s_max: f64) -> Option<Self> {
+        let ok = origin.is_finite()
+            && dir.is_finite()
+            && s_min.is_finite()
+            && s_max.is_finite()
+            && 0.0 <= s_min
+            && s_min <= s_max
+            && (dir.length_squared() - 1.0).abs() <= 1e-9;
+        ok.then_some(Self {
+            origin,
+            dir,
+            s_min,
+            s_max,
+        })
+    }
+
+    /// The origin `o`.
+    #[inline]
+    #[must_use]
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    /// The unit direction `w_c`.
+    #[inline]
+    #[must_use]
+    pub fn dir(&self) -> DVec3 {
+        self.dir
+    }
+
+    /// The first parameter `s_min`.
+    #[inline]
+    #[must_use]
+    pub fn s_min(&self) -> f64 {
+        self.s_min
+    }
+
+    /// The last parameter `s_max`.
+    #[inline]
+    #[must_use]
+    pub fn s_max(&self) -> f64 {
+        self.s_max
+    }
+
+    /// The point `y(s) = o + s w_c`.
+    #[inline]
+    #[must_use]
+    pub fn at(&self, s: f64) -> DVec3 {
+        self.origin + self.dir * s
+    }
+
+    /// The whole parameter range as a chord.
+    #[inline]
+    #[must_use]
+    pub fn full_chord(&self) -> Chord {
+        Chord {
+            s_minus: self.s_min,
+            s_plus: self.s_max,
+        }
+    }
+
+    /// The parameter of the orthogonal projection of `x` onto the segment's line,
+    /// `(x − o) · w_c`, not clamped to the segment.
+    #[inline]
+    #[must_use]
+    pub fn project(&self, x: DVec3) -> f64 {
+        (x - self.origin).dot(self.dir)
+    }
+
+    /// Clips the segment's range with the constraint `lo ≤ c(s) ≤ hi` for each affine
+    /// coordinate, returning the chord where they all hold.
+    #[inline]
+    fn clip(&self, constraints: &[(Affine, f64, f64)]) -> Option<Chord> {
+        let (mut s0, mut s1) = (self.s_min, self.s_max);
+        for &(c, lo, hi) in constraints {
+            let inv = 1.0 / c.rate;
+            if inv.is_finite() {
+                let (a, b) = ((lo - c.at0) * inv, (hi - c.at0) * inv);
+                let (a, b) = if a <= b { (a, b) } else { (b, a) };
+                s0 = s0.max(a);
+                s1 = s1.min(b);
+            } else if !(lo <= c.at0 && c.at0 <= hi) {
+                // Constant along the segment (to f64 range): all or nothing.
+                return None;
+            }
+        }
+        (s0 <= s1).then_some(Chord {
+            s_minus: s0,
+            s_plus: s1,
+        })
+    }
+}
+
+/// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
+/// the overlap of the segment with a primitive's support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chord {
+    /// Where the segment enters the support.
+    pub s_minus: f64,
+    /// Where it leaves.
+    pub s_plus: f64,
+}
+
+impl Chord {
+    /// `s_plus − s_minus`.
+    #[inline]
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.s_plus - self.s_minus
+    }
+
+    /// The point of the chord at fraction `u ∈ [0, 1]`.
+    #[inline]
+    #[must_use]
+    pub fn lerp(&self, u: f64) -> f64 {
+        // Clamped: s_minus + u Δ may round past s_plus.
+        (self.s_minus + u * self.length()).min(self.s_plus)
+    }
+}
+
+/// A coordinate that is affine along a segment, `c(s) = at0 + rate · s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Affine {
+    /// The value at `s = 0`.
+    pub at0: f64,
+    /// The derivative with respect to `s`.
+    pub rate: f64,
+}
+
+impl Affine {
+    /// `c(s)`.
+    #[inline]
+    #[must_use]
+    pub fn at(&self, s: f64) -> f64 {
+        self.at0 + self.rate * s
+    }
+
+    /// The coordinate along `seg` whose gradient in space is `grad`, relative to
+    /// `origin`: `c(s) = (y(s) − origin) · grad`.
+    #[inline]
+    fn along(seg: &Segment, local_origin: DVec3, grad: DVec3) -> Self {
+        Self {
+            at0: local_origin.dot(grad),
+            rate: seg.dir.dot(grad),
+        }
+    }
+}
+
+/// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: unit
+/// normal `n̂ = (a × b)/|a × b|` and the dual vectors that read `α`, `β` off a point.
+///
+/// Build it once per photon plane; each query is then a handful of dot products.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::{Parallelogram, Segment};
+/// let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+/// let ray = Segment::new(DVec3::new(0.25, 0.5, -1.0), DVec3::Z, 0.0, 2.0).unwrap();
+/// let hit = plane.hit(&ray).unwrap();
+/// assert_eq!((hit.s, hit.alpha, hit.beta), (1.0, 0.25, 0.5));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parallelogram {
+    origin: DVec3,
+    edge_a: DVec3,
+    edge_b: DVec3,
+    normal: DVec3,
+    dual_a: DVec3,
+    dual_b: DVec3,
+    area: f64,
+}
+
+/// Where a segment crosses a parallelogram: parameter `s` and plane coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneHit {
+    /// The segment parameter of the crossing.
+    pub s: f64,
+    /// The coordinate along edge `a`, in `[0, 1]`.
+    pub alpha: f64,
+    /// The coordinate along edge `b`, in `[0, 1]`.
+    pub beta: f64,
+}
+
+/// The chord of a segment through a thickened parallelogram, with the plane
+/// coordinates of the foot point of `y(s)` along it (affine in `s`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlabChord {
+    /// The overlap with the segment.
+    pub chord: Chord,
+    /// `α(s)` of the foot point of `y(s)` on the plane.
+    pub alpha: Affine,
+    /// `β(s)` of the foot point of `y(s)` on the plane.
+    pub beta: Affine,
+}
+
+impl Parallelogram {
+    /// Builds the frame of `origin + α a + β b`.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for non-finite input or when `|a × b| ≤ DEGENERACY_THRESHOLD · |a| |b|`
+    /// (edges parallel to within 1e-12 rad, or an edge of zero length). Edges parallel
+    /// to 1e-9 rad are accepted, with the normal correct to about 1e-7.
+    #[must_use]
+    pub fn new(origin: DVec3, edge_a: DVec3, edge_b: DVec3) -> Option<Self> {
+        if !(origin.is_finite() && edge_a.is_finite() && edge_b.is_finite()) {
+            return None;
+        }
+        let cross = edge_a.cross(edge_b);
+        let area = cross.length();
+        let scale = edge_a.length() * edge_b.length();
+        if !(area > DEGENERACY_THRESHOLD * scale && area.is_finite() && scale.is_finite()) {
+            return None;
+        }
+        let normal = cross / area;
+        let inv_area = 1.0 / area;
+        let plane = Self {
+            origin,
+            edge_a,
+            edge_b,
+            normal,
+            dual_a: edge_b.cross(normal) * inv_area,
+            dual_b: normal.cross(edge_a) * inv_area,
+            area,
+        };
+        (plane.dual_a.is_finite() && plane.dual_b.is_finite()).then_some(plane)
+    }
+
+    /// The corner `p`.
+    #[inline]
+    #[must_use]
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    /// The edge vector `a`.
+    #[inline]
+    #[must_use]
+    pub fn edge_a(&self) -> DVec3 {
+        self.edge_a
+    }
+
+    /// The edge vector `b`.
+    #[inline]
+    #[must_use]
+    pub fn edge_b(&self) -> DVec3 {
+        self.edge_b
+    }
+
+    /// The unit normal `n̂`, along `a × b`.
+    #[inline]
+    #[must_use]
+    pub fn normal(&self) -> DVec3 {
+        self.normal
+    }
+
+    /// The area `|a × b|`.
+    #[inline]
+    #[must_use]
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+
+    /// The plane coordinates `(α, β, h)` of a point: `x = p + α a + β b + h n̂`.
+    #[inline]
+    #[must_use]
+    pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
+        let q = x - self.origin;
+        (q.dot(self.dual_a), q.dot(self.dual_b), q.dot(self.normal))
+    }
+
+    /// The crossing of `seg` with the parallelogram.
+    ///
+    /// `s = −(o − p)·n̂ / (w_c·n̂)`, then `α`, `β` from the dual vectors.
+    ///
+    /// # Numerics
+    ///
+    /// `None` when the segment misses (crossing outside `[s_min, s_max]` or outside
+    /// `[0, 1]²`, edges inclusive) and when `w_c · n̂` is exactly 0 (a ray in the
+    /// plane's direction crosses it nowhere or everywhere; either way a set of
+    /// measure zero). Grazing rays down to 1e-9 rad are solved in full precision.
+    #[inline]
+    #[must_use]
+    pub fn hit(&self, seg: &Segment) -> Option<PlaneHit> {
+        let q = seg.origin - self.origin;
+        let rate = seg.dir.dot(self.normal);
+        let s = -q.dot(self.normal) / rate;
+        // NaN (0/0) and ±∞ fail this test too.
+        if !(s >= seg.s_min && s <= seg.s_max) {
+            return None;
+        }
+        let alpha = Affine::along(seg, q, self.dual_a).at(s);
+        let beta = Affine::along(seg, q, self.dual_b).at(s);
+        ((0.0..=1.0).contains(&alpha) && (0.0..=1.0).contains(&beta)).then_some(PlaneHit {
+            s,
+            alpha,
+            beta,
+        })
+    }
+
+    /// The chord of `seg` through the parallelogram thickened by `±r` along its normal
+    /// (the right prism `{p + α a + β b + h n̂ : α, β ∈ [0, 1], |h| ≤ r}`), the
+    /// supplement's `[s_k−, s_k+]` for a blurred photon plane.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a
+    /// face gives all of its range or nothing. The chord length of a grazing ray is
+    /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad.
+    #[inline]
+    #[must_use]
+    pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
+        if !(r > 0.0 && r.is_finite()) {
+            return None;
+        }
+        let q = seg.origin - self.origin;
+        let height = Affine::along(seg, q, self.normal);
+        let alpha = Affine::along(seg, q, self.dual_a);
+        let beta = Affine::along(seg, q, self.dual_b);
+        let chord = seg.clip(&[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)])?;
+        Some(SlabChord { chord, alpha, beta })
+    }
+}
+
+/// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with its dual frame.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::{Parallelepiped, Segment};
+/// let cube = Parallelepiped::new(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z).unwrap();
+/// let ray = Segment::new(DVec3::new(-1.0, 0.5, 0.5), DVec3::X, 0.0, 3.0).unwrap();
+/// let c = cube.chord(&ray).unwrap().chord;
+/// assert_eq!((c.s_minus, c.s_plus), (1.0, 2.0));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parallelepiped {
+    origin: DVec3,
+    edges: [DVec3; 3],
+    duals: [DVec3; 3],
+    volume: f64,
+}
+
+/// The chord of a segment through a parallelepiped, with the local coordinates
+/// `(α, β, γ)` of `y(s)` (affine in `s`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxChord {
+    /// The overlap with the segment.
+    pub chord: Chord,
+    /// `α(s)`, `β(s)`, `γ(s)`.
+    pub coords: [Affine; 3],
+}
+
+impl Parallelepiped {
+    /// Builds the dual frame `(b × d, d × a, a × b) / det[a, b, d]`.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for non-finite input or when
+    /// `|det[a, b, d]| ≤ DEGENERACY_THRESHOLD · |a| |b| |d|` (the edges nearly
+    /// coplanar, or one of zero length).
+    #[must_use]
+    pub fn new(origin: DVec3, a: DVec3, b: DVec3, d: DVec3) -> Option<Self> {
+        if !(origin.is_finite() && a.is_finite() && b.is_finite() && d.is_finite()) {
+            return None;
+        }
+        let bd = b.cross(d);
+        let det = a.dot(bd);
+        let scale = a.length() * b.length() * d.length();
+        if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let duals = [bd * inv, d.cross(a) * inv, a.cross(b) * inv];
+        duals.iter().all(|v| v.is_finite()).then_some(Self {
+            origin,
+            edges: [a, b, d],
+            duals,
+            volume: det.abs(),
+        })
+    }
+
+    /// The corner `p`.
+    #[inline]
+    #[must_use]
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    /// The edge vectors `[a, b, d]`.
+    #[inline]
+    #[must_use]
+    pub fn edges(&self) -> [DVec3; 3] {
+        self.edges
+    }
+
+    /// The volume `|det[a, b, d]|`.
+    #[inline]
+    #[must_use]
+    pub fn volume(&self) -> f64 {
+        self.volume
+    }
+
+    /// The local coordinates `(α, β, γ)` of a point.
+    #[inline]
+    #[must_use]
+    pub fn coordinates(&self, x: DVec3) -> [f64; 3] {
+        let q = x - self.origin;
+        self.duals.map(|g| q.dot(g))
+    }
+
+    /// The chord of `seg` through the parallelepiped.
+    ///
+    /// # Numerics
+    ///
+    /// `None` for an empty chord. A ray parallel to a pair of faces gives all of its
+    /// range or nothing.
+    #[inline]
+    #[must_use]
+    pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
+        let q = seg.origin - self.origin;
+        let coords = self.duals.map(|g| Affine::along(seg, q, g));
+        let chord = seg.clip(&[
+            (coords[0], 0.0, 1.0),
+            (coords[1], 0.0, 1.0),
+            (coords[2], 0.0, 1.0),
+        ])?;
+        Some(BoxChord { chord, coords })
+    }
+}
+
+/// The chord of `seg` through the ball of radius `r` around `centre`.
+///
+/// `s = −(q·w_c) ± √(r² − |q − (q·w_c) w_c|²)`, `q = o − centre`: the discriminant
+/// from the perpendicular offset (Haines et al., *Ray Tracing Gems* ch. 7) rather than
+/// `(q·w)² − (q·q − r²)`, which cancels for distant origins.
+///
+/// # Numerics
+///
+/// `None` for an empty chord, non-finite input, or `r` not positive.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::{ball_chord, Segment};
+/// let seg = Segment::new(DVec3::new(-5.0, 0.0, 0.0), DVec3::X, 0.0, 10.0).unwrap();
+/// let c = ball_chord(&seg, DVec3::ZERO, 1.0).unwrap();
+/// assert_eq!((c.s_minus, c.s_plus), (4.0, 6.0));
+/// ```
+#[inline]
+#[must_use]
+pub fn ball_chord(seg: &Segment, centre: DVec3, r: f64) -> Option<Chord> {
+    if !(centre.is_finite() && r > 0.0 && r.is_finite()) {
+        return None;
+    }
+    let q = seg.origin - centre;
+    let mid = -q.dot(seg.dir);
+    let perp = q + seg.dir * mid;
+    let disc = r * r - perp.length_squared();
+    if !(disc >= 0.0) {
+        return None;
+    }
+    let half = crate::math::sqrt(disc);
+    let chord = Chord {
+        s_minus: (mid - half).max(seg.s_min),
+        s_plus: (mid + half).min(seg.s_max),
+    };
+    (chord.s_minus <= chord.s_plus).then_some(chord)
+}
+
+/// The chord of `seg` through the finite cylinder of radius `r` around the beam
+/// `origin + t w`, `t ∈ [0, length]` (`w` unit): the support of a beam's 2D blur.
+///
+/// # Numerics
+///
+/// The radial quadratic is solved around its vertex `s_c`, with the discriminant from
+/// the perpendicular offset at `s_c`, as in [`ball_chord`]. A segment parallel to the
+/// axis (`w_c × w` exactly zero) is inside for all of its range or not at all; the caps
+/// are tested like any slab. `None` for an empty chord, non-finite input, a non-unit
+/// `w` (beyond `1e-9`), `r` not positive or a negative `length`.
+#[inline]
+#[must_use]
+pub fn cylinder_chord(
+    seg: &Segment,
+    origin: DVec3,
+    w: DVec3,
+    length: f64,
+    r: f64,
+) -> Option<Chord> {
+    if !(origin.is_finite()
+        && w.is_finite()
+        && (w.length_squared() - 1.0).abs() <= 1e-9
+        && length >= 0.0
+        && length.is_finite()
+        && r > 0.0
+        && r.is_finite())
+    {
+        return None;
+    }
+    let q = seg.origin - origin;
+    let axial = Affine::along(seg, q, w);
+    let q_perp = q - w * axial.at0;
+    let w_perp = seg.dir - w * axial.rate;
+    let a = w_perp.length_squared();
+    if !(a > 0.0) {
+        // Parallel to the axis: the radial distance is constant.
+        return if q_perp.length_squared() <= r * r {
+            seg.clip(&[(axial, 0.0, length)])
+        } else {
+            None
+        };
+    }
+    let s_c = -q_perp.dot(w_perp) / a;
+    let disc = r * r - (q_perp + w_perp * s_c).length_squared();
+    if !(disc >= 0.0) {
+        return None;
+    }
+    let half = crate::math::sqrt(disc / a);
+    // The radial constraint `|s − s_c| ≤ half`, as an affine coordinate.
+    let radial = Affine {
+        at0: -s_c,
+        rate: 1.0,
+    };
+    seg.clip(&[(radial, -half, half), (axial, 0.0, length)])
+}
+
+/// Closest approach of a segment's line and a beam's line `x_b + t w_b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approach {
+    /// The distance between the two lines at closest approach.
+    pub distance: f64,
+    /// The segment parameter of the closest point (not clamped to the segment).
+    pub s: f64,
+    /// The beam parameter of the closest point (not clamped to the beam).
+    pub t: f64,
+    /// `|w_c × w_b|`, the sine of the angle between the lines (the B-B1D Jacobian).
+    pub sin_theta: f64,
+}
+
+/// Closest approach of the line of `seg` and the line `x_b + t w_b` (`w_b` unit).
+///
+/// With `n = w_c × w_b` and `q = x_b − o`: `s = (q × w_b)·n / |n|²`,
+/// `t = (q × w_c)·n / |n|²`, `distance = |q·n| / |n|` (Goldman, *Graphics Gems* I,
+/// "Intersection of two lines in three-space"). The cross-product form has no
+/// `1 − (w_c·w_b)²` cancellation.
+///
+/// # Numerics
+///
+/// `None` for non-finite input, non-unit `w_b` (beyond 1e-9), or when
+/// `|n| ≤ DEGENERACY_THRESHOLD` (lines parallel to 1e-12 rad: the closest point is then
+/// not defined to f64 precision). The parameters are those of the infinite lines; range
+/// checks are the caller's.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::{closest_approach, Segment};
+/// let seg = Segment::new(DVec3::ZERO, DVec3::X, 0.0, 10.0).unwrap();
+/// let a = closest_approach(&seg, DVec3::new(3.0, -1.0, 2.0), DVec3::Y).unwrap();
+/// assert_eq!((a.s, a.t, a.distance), (3.0, 1.0, 2.0));
+/// ```
+#[inline]
+#[must_use]
+pub fn closest_approach(seg: &Segment, x_b: DVec3, w_b: DVec3) -> Option<Approach> {
+    if !(x_b.is_finite() && w_b.is_finite() && (w_b.length_squared() - 1.0).abs() <= 1e-9) {
+        return None;
+    }
+    let n = seg.dir.cross(w_b);
+    let nn = n.length_squared();
+    let sin_theta = crate::math::sqrt(nn);
+    if !(sin_theta > DEGENERACY_THRESHOLD) {
+        return None;
+    }
+    let q = x_b - seg.origin;
+    let inv = 1.0 / nn;
+    Some(Approach {
+        distance: q.dot(n).abs() / sin_theta,
+        s: q.cross(w_b).dot(n) * inv,
+        t: q.cross(seg.dir).dot(n) * inv,
+        sin_theta,
+    })
+}
+
+/// Distance from the point `x` to the segment, and the (clamped) parameter of the
+/// nearest point.
+///
+/// # Numerics
+///
+/// `None` for non-finite `x`. The perpendicular is formed in the segment's frame,
+/// `q − (q·w_c) w_c` with `q = x − o`.
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::geometry::{point_segment_distance, Segment};
+/// let seg = Segment::new(DVec3::ZERO, DVec3::X, 0.0, 1.0).unwrap();
+/// assert_eq!(point_segment_distance(&seg, DVec3::new(0.5, 3.0, 4.0)), Some((5.0, 0.5)));
+/// assert_eq!(point_segment_distance(&seg, DVec3::new(4.0, 4.0, 0.0)), Some((5.0, 1.0)));
+/// ```
+#[inline]
+#[must_use]
+pub fn point_segment_distance(seg: &Segment, x: DVec3) -> Option<(f64, f64)> {
+    if !x.is_finite() {
+        return None;
+    }
+    let q = x - seg.origin;
+    let s = q.dot(seg.dir).clamp(seg.s_min, seg.s_max);
+    let distance = (q - seg.dir * s).length();
+    distance.is_finite().then_some((distance, s))
+}
+
+/// Two unit vectors completing the unit `n` to a right-handed orthonormal basis
+/// `(t1, t2, n)`.
+///
+/// Duff et al. 2017, *Building an Orthonormal Basis, Revisited*, JCGT 6(1): branchless
+/// but for the sign, no singularity at `n_z = −1`.
+#[inline]
+#[must_use]
+pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
+    let sign = 1.0f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        DVec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basis_is_orthonormal() {
+        for n in [
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::new(0.3, -0.5, 0.1).normalize(),
+            DVec3::new(0.0, 1e-20, -1.0),
+        ] {
+            let n = n.normalize();
+            let (t1, t2) = orthonormal_basis(n);
+            assert!((t1.length() - 1.0).abs() < 1e-15 && (t2.length() - 1.0).abs() < 1e-15);
+            assert!(t1.dot(t2).abs() < 1e-15 && t1.dot(n).abs() < 1e-15 && t2.dot(n).abs() < 1e-15);
+            assert!((t1.cross(t2) - n).length() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn parallel_ray_is_all_or_nothing() {
+        let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+        let inside = Segment::new(DVec3::new(-1.0, 0.5, 0.05), DVec3::X, 0.0, 3.0).unwrap();
+        let c = plane.slab_chord(&inside, 0.1).unwrap().chord;
+        assert_eq!((c.s_minus, c.s_plus), (1.0, 2.0));
+        let outside = Segment::new(DVec3::new(-1.0, 0.5, 0.15), DVec3::X, 0.0, 3.0).unwrap();
+        assert!(plane.slab_chord(&outside, 0.1).is_none());
+        assert!(plane.hit(&inside).is_none());
+    }
+
+    #[test]
+    fn degenerate_frames_are_refused() {
+        assert!(Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::X * 2.0).is_none());
+        assert!(Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::ZERO).is_none());
+        assert!(
+            Parallelepiped::new(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X + DVec3::Y).is_none()
+        );
+        let tilt = 1e-9;
+        let b = DVec3::new(1.0, tilt, 0.0);
+        let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, b).unwrap();
+        assert!((plane.area() - tilt).abs() < 1e-16 * 10.0);
+    }
+
+    #[test]
+    fn cylinder_chord_of_crossing_ray() {
+        let seg = Segment::new(DVec3::new(0.5, -2.0, 0.0), DVec3::Y, 0.0, 4.0).unwrap();
+        let c = cylinder_chord(&seg, DVec3::ZERO, DVec3::X, 1.0, 0.5).unwrap();
+        assert!((c.s_minus - 1.5).abs() < 1e-15 && (c.s_plus - 2.5).abs() < 1e-15);
+        // Along the axis, inside the radius: clipped by the caps.
+        let along = Segment::new(DVec3::new(-1.0, 0.1, 0.0), DVec3::X, 0.0, 4.0).unwrap();
+        let c = cylinder_chord(&along, DVec3::ZERO, DVec3::X, 1.0, 0.5).unwrap();
+        assert_eq!((c.s_minus, c.s_plus), (1.0, 2.0));
+    }
+}
