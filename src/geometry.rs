@@ -194,7 +194,10 @@ impl Affine {
 }
 
 /// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: unit
-/// normal `n̂ = (a × b)/|a × b|` and the dual vectors that read `α`, `β` off a point.
+/// normal `n̂ = (a × b)/|a × b|` and `1/|a × b|`. The dual vectors that read `α`, `β` off
+/// a point, `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|`, are formed per query (two cross
+/// products, cheaper than the memory they would take): the struct is 104 bytes, so a
+/// photon plane fits in 128.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -212,9 +215,7 @@ pub struct Parallelogram {
     edge_a: DVec3,
     edge_b: DVec3,
     normal: DVec3,
-    dual_a: DVec3,
-    dual_b: DVec3,
-    area: f64,
+    inv_area: f64,
 }
 
 /// Where a segment crosses a parallelogram: parameter `s` and plane coordinates.
@@ -259,18 +260,25 @@ impl Parallelogram {
         if !(area > DEGENERACY_THRESHOLD * scale && area.is_finite() && scale.is_finite()) {
             return None;
         }
-        let normal = cross / area;
         let inv_area = 1.0 / area;
         let plane = Self {
             origin,
             edge_a,
             edge_b,
-            normal,
-            dual_a: edge_b.cross(normal) * inv_area,
-            dual_b: normal.cross(edge_a) * inv_area,
-            area,
+            normal: cross * inv_area,
+            inv_area,
         };
-        (plane.dual_a.is_finite() && plane.dual_b.is_finite()).then_some(plane)
+        let (da, db) = plane.duals();
+        (inv_area.is_finite() && da.is_finite() && db.is_finite()).then_some(plane)
+    }
+
+    /// The dual vectors `(b × n̂, n̂ × a) / |a × b|`: `α = (x − p)·dual_a`, and so for `β`.
+    #[inline]
+    fn duals(&self) -> (DVec3, DVec3) {
+        (
+            self.edge_b.cross(self.normal) * self.inv_area,
+            self.normal.cross(self.edge_a) * self.inv_area,
+        )
     }
 
     /// The corner `p`.
@@ -301,11 +309,18 @@ impl Parallelogram {
         self.normal
     }
 
-    /// The area `|a × b|`.
+    /// The area `|a × b|` (to an ulp: the frame stores its reciprocal).
     #[inline]
     #[must_use]
     pub fn area(&self) -> f64 {
-        self.area
+        1.0 / self.inv_area
+    }
+
+    /// `1 / |a × b|`.
+    #[inline]
+    #[must_use]
+    pub fn inv_area(&self) -> f64 {
+        self.inv_area
     }
 
     /// The plane coordinates `(α, β, h)` of a point: `x = p + α a + β b + h n̂`.
@@ -313,7 +328,8 @@ impl Parallelogram {
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
         let q = x - self.origin;
-        (q.dot(self.dual_a), q.dot(self.dual_b), q.dot(self.normal))
+        let (da, db) = self.duals();
+        (q.dot(da), q.dot(db), q.dot(self.normal))
     }
 
     /// The crossing of `seg` with the parallelogram.
@@ -336,8 +352,9 @@ impl Parallelogram {
         if !(s >= seg.s_min && s <= seg.s_max) {
             return None;
         }
-        let alpha = Affine::along(seg, q, self.dual_a).at(s);
-        let beta = Affine::along(seg, q, self.dual_b).at(s);
+        let (da, db) = self.duals();
+        let alpha = Affine::along(seg, q, da).at(s);
+        let beta = Affine::along(seg, q, db).at(s);
         ((0.0..=1.0).contains(&alpha) && (0.0..=1.0).contains(&beta)).then_some(PlaneHit {
             s,
             alpha,
@@ -362,14 +379,17 @@ impl Parallelogram {
         }
         let q = seg.origin - self.origin;
         let height = Affine::along(seg, q, self.normal);
-        let alpha = Affine::along(seg, q, self.dual_a);
-        let beta = Affine::along(seg, q, self.dual_b);
+        let (da, db) = self.duals();
+        let alpha = Affine::along(seg, q, da);
+        let beta = Affine::along(seg, q, db);
         let chord = seg.clip(&[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)])?;
         Some(SlabChord { chord, alpha, beta })
     }
 }
 
-/// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with its dual frame.
+/// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with `1/det[a, b, d]`
+/// precomputed; the dual frame `(b × d, d × a, a × b)/det` is formed per query (104
+/// bytes instead of 176).
 ///
 /// ```
 /// use glam::DVec3;
@@ -383,8 +403,7 @@ impl Parallelogram {
 pub struct Parallelepiped {
     origin: DVec3,
     edges: [DVec3; 3],
-    duals: [DVec3; 3],
-    volume: f64,
+    inv_det: f64,
 }
 
 /// The chord of a segment through a parallelepiped, with the local coordinates
@@ -416,14 +435,23 @@ impl Parallelepiped {
         if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
             return None;
         }
-        let inv = 1.0 / det;
-        let duals = [bd * inv, d.cross(a) * inv, a.cross(b) * inv];
-        duals.iter().all(|v| v.is_finite()).then_some(Self {
+        let box_ = Self {
             origin,
             edges: [a, b, d],
-            duals,
-            volume: det.abs(),
-        })
+            inv_det: 1.0 / det,
+        };
+        (box_.inv_det.is_finite() && box_.duals().iter().all(|v| v.is_finite())).then_some(box_)
+    }
+
+    /// The dual frame `(b × d, d × a, a × b) / det[a, b, d]`: `α = (x − p)·dual[0]`, ….
+    #[inline]
+    fn duals(&self) -> [DVec3; 3] {
+        let [a, b, d] = self.edges;
+        [
+            b.cross(d) * self.inv_det,
+            d.cross(a) * self.inv_det,
+            a.cross(b) * self.inv_det,
+        ]
     }
 
     /// The corner `p`.
@@ -440,11 +468,11 @@ impl Parallelepiped {
         self.edges
     }
 
-    /// The volume `|det[a, b, d]|`.
+    /// The volume `|det[a, b, d]|` (to an ulp: the frame stores the reciprocal).
     #[inline]
     #[must_use]
     pub fn volume(&self) -> f64 {
-        self.volume
+        1.0 / self.inv_det.abs()
     }
 
     /// The local coordinates `(α, β, γ)` of a point.
@@ -452,7 +480,7 @@ impl Parallelepiped {
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> [f64; 3] {
         let q = x - self.origin;
-        self.duals.map(|g| q.dot(g))
+        self.duals().map(|g| q.dot(g))
     }
 
     /// The chord of `seg` through the parallelepiped.
@@ -465,7 +493,7 @@ impl Parallelepiped {
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
         let q = seg.origin - self.origin;
-        let coords = self.duals.map(|g| Affine::along(seg, q, g));
+        let coords = self.duals().map(|g| Affine::along(seg, q, g));
         let chord = seg.clip(&[
             (coords[0], 0.0, 1.0),
             (coords[1], 0.0, 1.0),

@@ -175,6 +175,17 @@ impl Edge {
             && self.decay.is_finite()
     }
 
+    /// The edge along `v` with decay `k`: direction `v/|v|`, length `|v|`.
+    #[inline]
+    pub(crate) fn from_vector(v: DVec3, decay: f64) -> Self {
+        let length = v.length();
+        Self {
+            dir: v / length,
+            length,
+            decay,
+        }
+    }
+
     /// The edge vector `length · dir`.
     #[inline]
     pub(crate) fn vector(&self) -> DVec3 {

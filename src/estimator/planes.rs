@@ -19,15 +19,17 @@ use crate::phase::Phase;
 /// `(x + α a, w_b, β t_b)`.
 ///
 /// The frame is precomputed at construction, as a renderer does once per primitive.
+/// The whole plane is 128 bytes (checked at compile time): what is cheap to recompute
+/// (edge lengths, the dual vectors) is recomputed per query.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhotonPlane {
     frame: Parallelogram,
-    a: Edge,
-    b: Edge,
     weight: f64,
-    /// `|w_a × w_b|`.
-    sin_ab: f64,
+    /// The edge decays `k_a`, `k_b` per unit length.
+    decay: [f64; 2],
 }
+
+const _: () = assert!(core::mem::size_of::<PhotonPlane>() <= 128);
 
 impl PhotonPlane {
     /// A plane, checked.
@@ -44,13 +46,10 @@ impl PhotonPlane {
             return None;
         }
         let frame = Parallelogram::new(origin, a.vector(), b.vector())?;
-        let sin_ab = frame.area() / (a.length * b.length);
         Some(Self {
             frame,
-            a,
-            b,
             weight,
-            sin_ab,
+            decay: [a.decay, b.decay],
         })
     }
 
@@ -61,18 +60,18 @@ impl PhotonPlane {
         &self.frame
     }
 
-    /// The first edge.
+    /// The first edge (direction and length recovered from the edge vector, to an ulp).
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> Edge {
-        self.a
+        Edge::from_vector(self.frame.edge_a(), self.decay[0])
     }
 
-    /// The second edge.
+    /// The second edge (direction and length recovered from the edge vector, to an ulp).
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> Edge {
-        self.b
+        Edge::from_vector(self.frame.edge_b(), self.decay[1])
     }
 
     /// The weight `Φ`.
@@ -82,11 +81,19 @@ impl PhotonPlane {
         self.weight
     }
 
-    /// The Q-B1D Jacobian `|w_a × w_b|`.
+    /// The Q-B1D Jacobian `|w_a × w_b| = |a × b| / (|a| |b|)`.
     #[inline]
     #[must_use]
     pub fn area_jacobian(&self) -> f64 {
-        self.sin_ab
+        let (a, b) = (self.frame.edge_a(), self.frame.edge_b());
+        1.0 / (self.frame.inv_area() * math::sqrt(a.length_squared() * b.length_squared()))
+    }
+
+    /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.
+    #[inline]
+    #[must_use]
+    pub fn ray_jacobian(&self, w_c: DVec3) -> f64 {
+        self.area_jacobian() * w_c.dot(self.frame.normal()).abs()
     }
 
     /// The visibility query for the plane point `(α, β)`: from its point on edge `a`
@@ -94,17 +101,24 @@ impl PhotonPlane {
     #[inline]
     fn shadow_ray(&self, alpha: f64, beta: f64) -> (DVec3, DVec3, f64) {
         let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
+        let b = self.frame.edge_b();
+        let len_b = b.length();
         (
             self.frame.origin() + self.frame.edge_a() * alpha,
-            self.b.dir,
-            beta * self.b.length,
+            b / len_b,
+            beta * len_b,
         )
     }
 
-    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β`.
+    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β`; 0 with no
+    /// square roots for short edges.
     #[inline]
     fn edge_exponent(&self, alpha: f64, beta: f64) -> f64 {
-        self.a.decay * self.a.length * alpha + self.b.decay * self.b.length * beta
+        let [k_a, k_b] = self.decay;
+        if k_a == 0.0 && k_b == 0.0 {
+            return 0.0;
+        }
+        k_a * self.frame.edge_a().length() * alpha + k_b * self.frame.edge_b().length() * beta
     }
 }
 
@@ -128,13 +142,13 @@ pub fn qb0d<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let hit = plane.frame.hit(seg)?;
-    let jacobian = plane.sin_ab * seg.dir().dot(plane.frame.normal()).abs();
+    let jacobian = plane.ray_jacobian(seg.dir());
     let (o, w, t) = plane.shadow_ray(hit.alpha, hit.beta);
     if !visible(o, w, t) {
         return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
     }
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.b.dir, seg.dir())?;
+    let phase = medium.camera_phase(plane.frame.edge_b().normalize(), seg.dir())?;
     let throughput =
         math::exp(-(medium.sigma_t() * hit.s + plane.edge_exponent(hit.alpha, hit.beta)));
     let value = sigma_s * sigma_s * phase * throughput * plane.weight / jacobian;
@@ -182,8 +196,8 @@ pub fn qb1d<P: Phase>(
         sampling,
     )?;
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.b.dir, seg.dir())?;
-    let value =
-        sigma_s * sigma_s * phase * plane.weight * integral.value / (2.0 * r * plane.sin_ab);
-    Contribution::finite(value, slab.chord, plane.sin_ab, integral.shadow_rays)
+    let phase = medium.camera_phase(plane.frame.edge_b().normalize(), seg.dir())?;
+    let jacobian = plane.area_jacobian();
+    let value = sigma_s * sigma_s * phase * plane.weight * integral.value / (2.0 * r * jacobian);
+    Contribution::finite(value, slab.chord, jacobian, integral.shadow_rays)
 }

@@ -16,13 +16,15 @@ use crate::phase::Phase;
 /// A point of the volume is reached from edge `a` along `w_b`, then along `w_d`: the
 /// estimators ask the visibility closure for both legs, `(x + α a, w_b, β t_b)` and
 /// then `(x + α a + β b, w_d, γ t_d)`, the second only if the first is clear.
+///
+/// 136 bytes: the frame stores `1/det`, the dual vectors and edge lengths are
+/// recomputed per query.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhotonVolume {
     frame: Parallelepiped,
-    edges: [Edge; 3],
     weight: f64,
-    /// `|det[w_a, w_b, w_d]|`.
-    det: f64,
+    /// The edge decays `k_a`, `k_b`, `k_d` per unit length.
+    decay: [f64; 3],
 }
 
 impl PhotonVolume {
@@ -41,12 +43,10 @@ impl PhotonVolume {
             return None;
         }
         let frame = Parallelepiped::new(origin, a.vector(), b.vector(), d.vector())?;
-        let det = frame.volume() / (a.length * b.length * d.length);
         Some(Self {
             frame,
-            edges,
             weight,
-            det,
+            decay: [a.decay, b.decay, d.decay],
         })
     }
 
@@ -57,11 +57,13 @@ impl PhotonVolume {
         &self.frame
     }
 
-    /// The edges `[a, b, d]`.
+    /// The edges `[a, b, d]` (directions and lengths recovered from the edge vectors,
+    /// to an ulp).
     #[inline]
     #[must_use]
     pub fn edges(&self) -> [Edge; 3] {
-        self.edges
+        let v = self.frame.edges();
+        [0, 1, 2].map(|i| Edge::from_vector(v[i], self.decay[i]))
     }
 
     /// The weight `Φ`.
@@ -71,11 +73,13 @@ impl PhotonVolume {
         self.weight
     }
 
-    /// The Jacobian `|det[w_a, w_b, w_d]|`.
+    /// The Jacobian `|det[w_a, w_b, w_d]| = |det[a, b, d]| / (|a| |b| |d|)`.
     #[inline]
     #[must_use]
     pub fn jacobian(&self) -> f64 {
-        self.det
+        let [a, b, d] = self.frame.edges();
+        let lengths = math::sqrt(a.length_squared() * b.length_squared() * d.length_squared());
+        self.frame.volume() / lengths
     }
 
     /// Visibility of the volume point at local coordinates `c`: both legs. Returns
@@ -87,22 +91,31 @@ impl PhotonVolume {
         visible: &mut impl FnMut(DVec3, DVec3, f64) -> bool,
     ) -> (bool, u32) {
         let [alpha, beta, gamma] = c.map(|x| x.clamp(0.0, 1.0));
-        let [a, b, d] = self.edges;
-        let on_a = self.frame.origin() + a.vector() * alpha;
-        if !visible(on_a, b.dir, beta * b.length) {
+        let [a, b, d] = self.frame.edges();
+        let on_a = self.frame.origin() + a * alpha;
+        let len_b = b.length();
+        if !visible(on_a, b / len_b, beta * len_b) {
             return (false, 1);
         }
-        (
-            visible(on_a + b.vector() * beta, d.dir, gamma * d.length),
-            2,
-        )
+        let len_d = d.length();
+        (visible(on_a + b * beta, d / len_d, gamma * len_d), 2)
     }
 
-    /// The exponent `Σ k_i t_i c_i` of the edges' distance throughput.
+    /// The exponent `Σ k_i t_i c_i` of the edges' distance throughput; 0 with no square
+    /// roots for short edges.
     #[inline]
     fn edge_exponent(&self, c: [f64; 3]) -> f64 {
-        let [a, b, d] = self.edges;
-        a.decay * a.length * c[0] + b.decay * b.length * c[1] + d.decay * d.length * c[2]
+        if self.decay == [0.0; 3] {
+            return 0.0;
+        }
+        let v = self.frame.edges();
+        (0..3).map(|i| self.decay[i] * v[i].length() * c[i]).sum()
+    }
+
+    /// The direction `w_d` of the last edge, which meets the camera.
+    #[inline]
+    fn last_dir(&self) -> DVec3 {
+        self.frame.edges()[2].normalize()
     }
 }
 
@@ -133,15 +146,16 @@ pub fn vp0d<P: Phase>(
         return None;
     }
     let (seen, rays) = volume.visibility(c, &mut visible);
+    let jacobian = volume.jacobian();
     if !seen {
-        return Contribution::finite(0.0, at_point(s), volume.det, rays);
+        return Contribution::finite(0.0, at_point(s), jacobian, rays);
     }
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(volume.edges[2].dir, seg.dir())?;
+    let phase = medium.camera_phase(volume.last_dir(), seg.dir())?;
     let throughput = math::exp(-volume.edge_exponent(c));
     let value =
-        sigma_s * sigma_s * sigma_s * phase * throughput * volume.weight * weight / volume.det;
-    Contribution::finite(value, at_point(s), volume.det, rays)
+        sigma_s * sigma_s * sigma_s * phase * throughput * volume.weight * weight / jacobian;
+    Contribution::finite(value, at_point(s), jacobian, rays)
 }
 
 /// V-B: a photon volume integrated along the chord of the segment through it,
@@ -182,7 +196,8 @@ pub fn vb<P: Phase>(
         sampling,
     )?;
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(volume.edges[2].dir, seg.dir())?;
-    let value = sigma_s * sigma_s * sigma_s * phase * volume.weight * integral.value / volume.det;
-    Contribution::finite(value, bc.chord, volume.det, rays)
+    let phase = medium.camera_phase(volume.last_dir(), seg.dir())?;
+    let jacobian = volume.jacobian();
+    let value = sigma_s * sigma_s * sigma_s * phase * volume.weight * integral.value / jacobian;
+    Contribution::finite(value, bc.chord, jacobian, rays)
 }
