@@ -2,4 +2,5 @@
 //! uses only part of it, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
+pub mod chi2;
 pub mod tolerance;

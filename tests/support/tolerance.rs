@@ -12,6 +12,57 @@ pub const EPS: f64 = f64::EPSILON;
 
 // --- Samplers (tests/samplers.rs) ---
 
+/// Family-wise significance of the sampler chi-square suite: the chance that correct
+/// samplers fail any one of its tests; each test rejects at its Šidák share
+/// `1 - (1 - α_family)^(1/m)` (see `support::chi2::sidak_alpha`).
+pub const CHI2_ALPHA_FAMILY: f64 = 0.01;
+/// Cells expecting fewer samples are pooled into one (Cochran's rule: Pearson's
+/// statistic is close to χ²-distributed only when every expected count is ≳ 5).
+pub const CHI2_MIN_EXPECTED: f64 = 5.0;
+/// Absolute error target of the quadrature of the pdf over one cell (a probability): at
+/// 1e7 samples it moves an expected count by 1e-5, far below the √count noise.
+pub const CHI2_CELL_QUADRATURE_ABS: f64 = 1e-12;
+/// Allowed `|Σ cell probabilities - 1|`: the pdf must be normalised over the binned
+/// domain; bound = up to 1e4 cells times the per-cell quadrature target.
+pub const CHI2_PDF_MASS: f64 = 1e-8;
+/// Relative error of the regularised upper incomplete gamma `Q(a, x)` against closed
+/// forms, for `a ≤ 500`, `x ≤ 1200`: the exponent `a ln x - x - lnΓ(a)` has terms up to
+/// ~5e3, each rounded at ε (≈ 1e-12 in `Q`), plus series/continued-fraction truncation at ε.
+pub const GAMMA_Q_REL: f64 = 1e-11;
+/// `1 - (1 - sidak_alpha(α, m))^m` against `α`, in units of the check's own rounding
+/// count `(m/2 + log2 m + 1) ε` (the rounding of `1 - α'` raised to the `m`-th power,
+/// and the products of `powi`).
+pub const SIDAK_ROUNDTRIP_ULPS: f64 = 1.0;
+/// p-value at a 3-decimal χ² table entry: rounding of 5e-4 in `x` times the χ² density
+/// there (< 0.03 for the tabulated 95% points used) moves `p` by < 1.5e-5.
+pub const CHI2_TABLE_P_ABS: f64 = 2e-5;
+/// Kolmogorov limit p-value at its tabulated 95% and 99% points 1.3581 and 1.6276:
+/// rounding 5e-5 times the limit density there (< 0.28) is < 1.4e-5.
+pub const KS_TABLE_P_ABS: f64 = 2e-5;
+/// `|‖w_out‖ - 1|` of a phase-sampled direction: `(cos, sin)` consistent to ~17ε (below),
+/// `sincos` and the unit basis vectors to a few ε each; linear worst case ≈ 15ε in length.
+pub const SAMPLED_DIR_UNIT: f64 = 16.0 * EPS;
+/// `|cos² + sin² - 1|` of `sample_cos`: `sin² = (1-cos)(1+cos)` from factors each
+/// rounded ≤ ~12 times (linear worst case ~12ε, if no factor cancels, as its doc
+/// states), plus rounding of `cos`, `sqrt` and the check itself (~4ε).
+pub const SAMPLE_COS_PYTHAGORAS: f64 = 20.0 * EPS;
+/// Crate `f_p` against the textbook HG formula, in units of `ε (1 + κ)`, `κ = (1 + g² +
+/// 2|g cos|) / (1 + g² - 2g cos)` the cancellation factor of the textbook denominator:
+/// ≤ 3 roundings there times the 3/2 power (~4.5), plus ≤ 6 roundings elsewhere in
+/// either formula, rounded up to 8.
+pub const HG_HAND_ULPS: f64 = 8.0;
+/// `free_flight_cdf(sample_free_flight(u))` against `u`, relative: `log1p`, the division
+/// by σ, the product σℓ (their error scaled by `(1-u)(-ln(1-u))/u ≤ 1`) and `expm1`,
+/// one ε each.
+pub const FREE_FLIGHT_CDF_INVERSE_REL: f64 = 4.0 * EPS;
+/// The truncated-exponential cdf of `sample_chord`'s `s` (from `s0 = 0`) against `u`,
+/// relative: 8 roundings (`expm1`, product, `log1p`, two scalings and the cdf's own three);
+/// the composition is well conditioned (sensitivity `σs e^{-σs}/(1-e^{-σs}) ≤ 1`).
+pub const CHORD_CDF_INVERSE_REL: f64 = 8.0 * EPS;
+/// `sample_chord`'s weight against the hand form `e^{-σ s0}(1 - e^{-τ})/σ`, relative: ≤ 6
+/// one-ulp operations between the two routes; `τ`'s rounding enters with factor ≤ 1.
+pub const CHORD_WEIGHT_REL: f64 = 8.0 * EPS;
+
 // --- Unbiasedness and consistency (tests/unbiased.rs) ---
 
 // --- Stiff and extreme cases (verify accuracy table) ---
