@@ -65,4 +65,38 @@ pub const CHORD_WEIGHT_REL: f64 = 8.0 * EPS;
 
 // --- Unbiasedness and consistency (tests/unbiased.rs) ---
 
+// --- Unbiasedness and consistency (tests/consistency.rs) ---
+
+/// Window-integral identities: the stratified Monte Carlo estimate may differ from the
+/// primitive-side integral by this many estimated standard errors (a sum of ≥ 2.6e5
+/// independent cell terms, so close to normal; 5σ makes a false failure ~6e-7 per check).
+pub const CONSISTENCY_MC_SIGMAS: f64 = 5.0;
+/// The estimated relative standard error of a window integral must be at most this, so
+/// that 5σ is ≤ 1%: a Jacobian or normalisation off by 1% cannot pass.
+pub const CONSISTENCY_MC_RESOLUTION: f64 = 2e-3;
+/// Target of each double-exponential quadrature, relative to `(b − a) max|f|`: on these
+/// entire integrands the rule stops at its 100-point level with ≤ 2e-13 relative error
+/// up to optical depth 30 (checked against closed forms); a smaller target only forces
+/// the 388-point level, no more accurate (rounding), at 4× the cost per dimension.
+pub const CONSISTENCY_DE_TARGET: f64 = 1e-13;
+/// Relative error allowed of a primitive-side reference (nested DE, Gauss–Legendre
+/// self-checks): three nested levels of ≤ 2e-13 each plus summation rounding, ×10; far
+/// below the Monte Carlo bound it is added to.
+pub const CONSISTENCY_REFERENCE_REL: f64 = 1e-11;
+/// Fitted log–log order of a bias against the predicted kernel order: the next term of
+/// the expansion (relative `O(r²)` to the leading one, measured ≤ 0.3% at the largest
+/// radius) tilts the least-squares slope by < 0.01 (measured ≤ 6e-4); 0.1 still
+/// separates orders 1, 2 and 3.
+pub const CONSISTENCY_ORDER_MARGIN: f64 = 0.1;
+/// Bias at the smallest radius against the hand-derived leading term `(μ₂/2) Δρ`: the
+/// neglected `O(r⁴)` term is `(r_min/ℓ)²` ≲ 1e-4 relative for the density scales `ℓ ≳
+/// 0.3` used (measured ≤ 2e-6), and rounding in `E_r − E_0` is ≲ 1e-13 / bias ≲ 5e-6 at
+/// the heavy run's smallest radius; ×10 over the sum.
+pub const CONSISTENCY_LEADING_COEFF_REL: f64 = 1e-3;
+/// Q-B1D's slab chord for an interior ray against `2r/|c|`, in ε times the hit distance
+/// `s`: each end is `(±r − h0)/rate` with `h0 ≈ s |c|`, rounded at ~2ε s; measured ≈ 1ε s
+/// on the chord length (and so ≈ 1ε s / Δ relative on `qb1d / qb0d`); ×4 over the
+/// linear worst case of the two ends.
+pub const CONSISTENCY_QB1D_CHORD_ULPS: f64 = 8.0;
+
 // --- Stiff and extreme cases (verify accuracy table) ---
