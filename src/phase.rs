@@ -199,7 +199,9 @@ impl Phase for HenyeyGreenstein {
     /// `1 - cos = 2u (1 - g)² (1 + g(1 - u)) / d²`,
     /// `1 + cos = 2(1 - u) (1 + g)² (1 - g u) / d²`,
     ///
-    /// products of non-negative factors, so neither cancels; `cos` is taken from
+    /// products of non-negative factors, each factor itself a sum of non-negative terms
+    /// once regrouped by the sign of `g` (`1 + g(1 − u) = (1 + g) − g u` for `g < 0`,
+    /// `1 − g u = (1 − g) + g(1 − u)` for `g > 0`), so nothing cancels; `cos` is taken from
     /// whichever is smaller and `sin = √((1 - cos)(1 + cos))`. At `g = 0` this is
     /// `cos = 1 - 2u` exactly. (Derived from the textbook inversion
     /// `cos = (1 + g² - ((1 - g²)/(1 + g - 2gu))²) / (2g)`, which cancels
@@ -212,8 +214,15 @@ impl Phase for HenyeyGreenstein {
         let g = self.g;
         let d = (1.0 - u) * (1.0 + g) + u * (1.0 - g);
         let inv_d2 = 1.0 / (d * d);
-        let one_minus = 2.0 * u * (1.0 - g) * (1.0 - g) * (1.0 + g * (1.0 - u)) * inv_d2;
-        let one_plus = 2.0 * (1.0 - u) * (1.0 + g) * (1.0 + g) * (1.0 - g * u) * inv_d2;
+        // `1 + g(1 − u)` and `1 − g u`, each regrouped by the sign of g into a sum of
+        // non-negative terms: `(1 + g) − g u` for g < 0, `(1 − g) + g (1 − u)` for g > 0.
+        let (plus, minus) = if g >= 0.0 {
+            (1.0 + g * (1.0 - u), (1.0 - g) + g * (1.0 - u))
+        } else {
+            ((1.0 + g) - g * u, 1.0 - g * u)
+        };
+        let one_minus = 2.0 * u * (1.0 - g) * (1.0 - g) * plus * inv_d2;
+        let one_plus = 2.0 * (1.0 - u) * (1.0 + g) * (1.0 + g) * minus * inv_d2;
         let cos = if one_minus < one_plus {
             1.0 - one_minus
         } else {

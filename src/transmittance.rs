@@ -99,7 +99,8 @@ pub fn affine_chord_integral(c0: f64, c1: f64, s0: f64, s1: f64) -> Option<f64> 
 /// # Numerics
 ///
 /// `ln(1 - u)` is evaluated as `log1p(-u)`, exact for small `u`. `None` unless
-/// `σ_t > 0` is finite and `u ∈ [0, 1)`: at `σ_t = 0` the photon never collides.
+/// `σ_t > 0` is finite and `u ∈ [0, 1)` (at `σ_t = 0` the photon never collides), and
+/// `None` where the length overflows (`σ_t` below about 1e-307).
 ///
 /// ```
 /// use photon_kernels::transmittance::sample_free_flight;
@@ -109,8 +110,12 @@ pub fn affine_chord_integral(c0: f64, c1: f64, s0: f64, s1: f64) -> Option<f64> 
 #[inline]
 #[must_use]
 pub fn sample_free_flight(sigma_t: f64, u: f64) -> Option<f64> {
-    (sigma_t > 0.0 && sigma_t.is_finite() && math::is_unit_interval(u))
-        .then(|| -math::log1p(-u) / sigma_t)
+    if !(sigma_t > 0.0 && sigma_t.is_finite() && math::is_unit_interval(u)) {
+        return None;
+    }
+    // A subnormal-small σ_t can overflow the quotient: no finite length to return.
+    let length = -math::log1p(-u) / sigma_t;
+    length.is_finite().then_some(length)
 }
 
 /// The pdf `σ_t Tr(ℓ)` of [`sample_free_flight`].
