@@ -3,4 +3,5 @@
 #![allow(dead_code)]
 
 pub mod chi2;
+pub mod quad;
 pub mod tolerance;

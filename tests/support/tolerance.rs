@@ -10,6 +10,66 @@ pub const EPS: f64 = f64::EPSILON;
 
 // --- Closed forms against quadrature (tests/quadrature.rs) ---
 
+/// Relative error asked of each double-exponential piece (of its rough magnitude). Not
+/// a comparison tolerance: DE stops once its error estimate is below this, or at its
+/// ~385-point cap; the comparison tolerances below are what it achieves.
+pub const QUAD_TARGET_REL: f64 = 1e-15;
+/// Chord integral against DE over pieces of optical depth ≤ 1: each piece of the entire
+/// integrand `e^{-|c1| u}` converges to ~ε; the pieces fall off geometrically, so their
+/// sum adds ~2ε relative; the routine's `exp`, `expm1`, product and quotient ≤ 4ε; the
+/// reference's prefactor `exp` 1ε. Measured ≤ 4ε over the sweep; 16ε.
+pub const CHORD_QUAD_REL: f64 = 16.0 * EPS;
+/// Exponent conditioning where two routes form the exponent of an integrand
+/// differently (Q-B1D single segment), in units of `ε ×` the exponent's magnitude: each
+/// route rounds `σ_t s + k_a t_a α + k_b t_b β` ≤ 2 times, an absolute exponent error
+/// that is a relative error of the integral.
+pub const CHORD_EXPONENT_ULPS: f64 = 4.0;
+/// `c1 = 0`: `Δ e^{-c0}` by the crate (libm `exp`, one product) against std `exp` and
+/// one product: ≤ 1 ulp per `exp` and ½ per product on each side.
+pub const CHORD_C1_ZERO_REL: f64 = 4.0 * EPS;
+/// Chord endpoints, crossings and local coordinates against the test's predicates, in
+/// units of `ε ×` the magnitude of the quantities each constraint is computed from
+/// (`|o| + |c| + |s| + r` for a ball, the Cramer residual times the dual-vector norm for
+/// a polytope), divided by the constraint's slope (or √(2·/curvature) at a tangency):
+/// each route forms `o + s w`, subtracts the corner and takes ≤ 3 dot products or a 3×3
+/// determinant ratio, ≤ 4 roundings per route, doubled for the two routes.
+pub const CHORD_ENDPOINT_ULPS: f64 = 8.0;
+/// Kernel mass `∫ K_n` over the support: DE of a polynomial (box: constant) on one
+/// interval is exact to a few ε; the kernel's constant and `r^n` add ≤ 4 roundings.
+pub const KERNEL_MASS_REL: f64 = 16.0 * EPS;
+/// Phase mass `∫ 2π f_p dcos` by DE over ≤ 30 geometric pieces towards the peak (each
+/// with its end values integrated exactly, so DE's truncated tails do not count): ~ε
+/// per piece, and the pieces' masses are comparable, so the sum adds a few ε; f_p's
+/// own ≤ 4 roundings. Measured ≤ 2ε; 16ε.
+pub const PHASE_MASS_REL: f64 = 16.0 * EPS;
+/// Mean cosine `∫ 2π cos f_p dcos` against `g`, absolute: the integrand is O(1) and its
+/// odd part cancels, so the quadrature error is absolute, as for the mass.
+pub const PHASE_MEAN_ABS: f64 = 16.0 * EPS;
+/// `∫ 2π (1 − cos) f_p` against `1 − g` from `eval_one_minus_cos` with exact `1 − cos`
+/// nodes (g ≥ 0): relative, as for the mass (the integrand is positive, no cancellation).
+pub const PHASE_MOMENT_REL: f64 = 16.0 * EPS;
+/// `eval(cos)` at a node `cos = 1 ∓ x`, rounded by ≤ ε/2, is off by a relative
+/// `3|g| (ε/2) / d`, `d = 1 + g² − 2g cos ≥ (1 − |g|)²`: the mass and mean-cosine
+/// tolerances of `eval` add `1.5 ε |g| / (1 − |g|)²` (3.3e-8 at g = 0.9999).
+pub const PHASE_COS_ROUNDING_ULPS: f64 = 1.5;
+/// Q-B1D camera phase: the crate and the test form `cos = −ŵ_b · w_c` from differently
+/// rounded unit vectors (≤ 4ε apart), and the test's textbook HG denominator cancels;
+/// with HG's sensitivity `3|g|/d`, both are ≤ this many ulps of `(1 + g² + 2|g cos|)/d`.
+pub const QB1D_PHASE_ULPS: f64 = 8.0;
+/// `∫∫ qb1d dx dy` over an orthographic family against the nested 3D prism integral:
+/// 2D DE of a piecewise-smooth function split at every kink (inner errors, ~1e-15, feed
+/// the outer rule as noise; chords near the silhouette are short and ill-conditioned
+/// but carry little mass), against 3D DE of an entire one. Measured ≤ 7e-14 (heavy run); 1e-12.
+pub const QB1D_FAMILY_REL: f64 = 1e-12;
+/// One segment's qb1d against the prefactor times split quadrature of the chord
+/// integral (plus the endpoint, exponent and phase terms stated at the call site):
+/// ≤ 61 pieces of a few ε, the prefactor's ≤ 8 roundings on each side.
+pub const QB1D_SEGMENT_REL: f64 = 128.0 * EPS;
+/// qb1d/qb0d against `sinh(c1 δ)/(c1 δ)`, in ulps of `1 + |c1| s* + (|o − p| + s*)/δ`:
+/// the chord's ends are rounded at ε (|o − p| + s*) over a length 2δ, exponents of size
+/// |c1| s* at ε; ≤ 8 such roundings in the two estimators together, doubled.
+pub const QB1D_LIMIT_ULPS: f64 = 16.0;
+
 // --- Samplers (tests/samplers.rs) ---
 
 /// Family-wise significance of the sampler chi-square suite: the chance that correct
