@@ -160,3 +160,39 @@ pub const CONSISTENCY_LEADING_COEFF_REL: f64 = 1e-3;
 pub const CONSISTENCY_QB1D_CHORD_ULPS: f64 = 8.0;
 
 // --- Stiff and extreme cases (verify accuracy table) ---
+
+// --- Fuzz invariants (fuzz/src/checks.rs, replayed by tests/fuzz_replay.rs) ---
+
+/// Error bound of a primitive coordinate (plane/volume coordinate, distance to a
+/// centre or axis) computed by the routine and by the fuzz predicate, in ε times the
+/// conditioning-scaled size of the point (`checks::coord_tol`): each route is a few
+/// cross and dot products (≤ 8 roundings of the largest term each) plus the rounding
+/// of `o − p` and `o + s w`; 64 covers both routes with a factor ~4 to spare.
+pub const FUZZ_COORD_ULPS: f64 = 64.0;
+/// Half-width, in ε, of the band around `DEGENERACY_THRESHOLD` where a constructor may
+/// answer either way: the normalised cross product or determinant carries an absolute
+/// error of ≤ 6ε in either route (cross product 2ε|a||b|, dot product 3ε, norms 1ε).
+pub const FUZZ_DEGENERACY_BAND_ULPS: f64 = 16.0;
+/// Below this magnitude (lengths, radii, products of lengths, a point's offset) the
+/// squares that `length()` forms underflow (1e-150² = 1e-300 is the last decade with
+/// full precision), so norms, normals and the predicate lose their meaning: there the
+/// fuzz checks assert only totality (no NaN, no panic, chord inside the segment).
+pub const FUZZ_MIN_MAGNITUDE: f64 = 1e-150;
+/// Above this magnitude the same squares overflow: only totality is asserted.
+pub const FUZZ_MAX_MAGNITUDE: f64 = 1e150;
+/// An estimator's value against the fuzz checks' independent formula, relative, in ε
+/// times `1 + Σ |exponent terms|` (`checks::value_rel`): ≤ 10 products and quotients,
+/// `exp` (1 ulp plus the exponent's absolute error, which the exponent terms carry)
+/// and the chord integral's `expm1` route against a series or exponential difference
+/// (≤ 4ε); 64 leaves a factor ~3. Conditioning terms (Jacobian ε/sin, coordinates ×
+/// decays) are added on top by the check.
+pub const FUZZ_VALUE_ULPS: f64 = 64.0;
+/// The fuzz value checks apply only where every factor of an estimator's value is 0 or
+/// within this factor of 1, so a product of up to three stays in the normal f64 range
+/// whatever order either route multiplies in (outside it only totality is asserted).
+pub const FUZZ_FACTOR_MAGNITUDE: f64 = 1e100;
+/// The fuzz value checks compare values only where their relative error bound
+/// (`checks::value_rel` plus conditioning terms) is at most this: beyond it the
+/// exponent's uncertainty makes the value ill-conditioned (a factor `e^{δE}`, not
+/// `1 + δE`), and only finiteness and sign are asserted.
+pub const FUZZ_VALUE_MAX_REL: f64 = 1e-3;

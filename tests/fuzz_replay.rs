@@ -1,0 +1,249 @@
+//! Replays the fuzz inputs through the fuzz checks, so CI needs no fuzzer.
+//!
+//! `fuzz/src/checks.rs` (the fuzz crate's library, which every target calls) is
+//! compiled here by path: the same invariants, the same tolerance table
+//! (`tests/support/tolerance.rs`, which checks.rs includes by path too). For each
+//! target in `checks::TARGETS` two tests replay every file of
+//!
+//! - `fuzz/regressions/<target>/`: each crash the fuzzer found, minimised
+//!   (`cargo fuzz tmin`). A file that still fails is a crate bug not fixed yet (the
+//!   report that came with it names the inputs); a file from a check that was too
+//!   strict passes since the check was corrected.
+//! - `fuzz/corpus-min/<target>/`: a few dozen inputs chosen by `libFuzzer -merge=1`
+//!   from the full corpus, covering the branches the fuzzer reached.
+//!
+//! Below them, every crash is also written out as a literal-value test, so it reads
+//! without the fuzz input format; each says what was found and whether it was the
+//! crate or the check.
+
+#[path = "../fuzz/src/checks.rs"]
+#[allow(dead_code)]
+mod checks;
+
+use std::panic;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use photon_kernels::geometry::{Segment, cylinder_chord};
+
+use checks::{CylinderCase, PlaneCase, SegCase};
+
+/// Replays every file of `fuzz/<dir>/<target>/` through the target's check and fails
+/// with the list of files whose check panicked.
+fn replay(dir: &str, target: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz")
+        .join(dir)
+        .join(target);
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(&root) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file())
+            .collect(),
+        Err(_) => return, // no inputs for this target (yet)
+    };
+    files.sort();
+    let mut failed = Vec::new();
+    for file in &files {
+        let data = std::fs::read(file).unwrap();
+        let outcome = panic::catch_unwind(|| {
+            assert!(checks::run_target(target, &data), "unknown target {target}");
+        });
+        if outcome.is_err() {
+            failed.push(file.display().to_string());
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "{} of {} inputs of {dir}/{target} fail their check (messages above):\n{}",
+        failed.len(),
+        files.len(),
+        failed.join("\n")
+    );
+}
+
+macro_rules! replay_tests {
+    ($($target:ident),* $(,)?) => {
+        mod regressions {
+            $(#[test] fn $target() { super::replay("regressions", stringify!($target)); })*
+        }
+        mod corpus {
+            $(#[test] fn $target() { super::replay("corpus-min", stringify!($target)); })*
+        }
+        #[test]
+        fn every_target_is_replayed() {
+            let listed = [$(stringify!($target)),*];
+            assert_eq!(listed.len(), checks::TARGETS.len());
+            for t in checks::TARGETS {
+                assert!(listed.contains(&t), "target {t} has no replay test");
+            }
+        }
+    };
+}
+
+replay_tests!(
+    parallelogram_hit,
+    parallelogram_slab,
+    parallelepiped_chord,
+    ball_chord,
+    cylinder_chord,
+    closest_approach,
+    point_segment_distance,
+    pb3d,
+    bb1d,
+    qb0d,
+    qb1d,
+    vb,
+);
+
+// ------------------------------------------------------------------------------------
+// Crate bugs the fuzzer found (these fail until src/ is fixed)
+// ------------------------------------------------------------------------------------
+
+/// `cylinder_chord` for a segment nearly parallel to the axis with a large
+/// radius-to-tilt ratio: found by `cylinder_chord` (fuzz/regressions/cylinder_chord/).
+///
+/// The routine's half-length is `√(disc / a)`, `a = |w⊥|²`; with `r / |w⊥| > 1e154`
+/// the quotient overflows to +∞, the radial constraint vanishes and the chord becomes
+/// the whole axial range. Here `|w⊥| = 1.16e-103`, `r = 1.634e69`, and the segment's
+/// radial distance is `1.6340899438724717e69 − 78`, outside `r` by 3.8e60 (relative
+/// 2.4e-9, a million times the predicate's bound): the chord must be `None`.
+#[test]
+fn cylinder_chord_nearly_axial_large_radius_fuzz_case() {
+    let case = CylinderCase {
+        origin: DVec3::new(78.0, 78.0, 78.0),
+        w: DVec3::new(-1.1647471931911443e-103, 0.0, 1.0),
+        length: 78.0,
+        r: 1.6340899438686316e69,
+        seg: SegCase {
+            o: DVec3::new(1.6340899438724717e69, 78.0, 78.0),
+            w: DVec3::new(0.0, 0.0, 1.0),
+            s_min: 0.9999847412109375,
+            s_max: 0.9999847412109375,
+        },
+    };
+    checks::check_cylinder_chord(&case);
+}
+
+/// The same bug at unit scale: axis `(1e-160, 0, 1)` (unit to the last bit), radius 1,
+/// length 1; the segment `(2, 0, −1) + s ẑ`, `s ∈ [0, 3]`, stays at radial distance
+/// 2 − O(1e-160) from the axis (by hand: the offset `(2, 0, ·)` is orthogonal to the
+/// axis up to 1e-160), so it never enters the cylinder. Observed: `Some([1, 2])`, the
+/// axial range; `a = 1e-320` makes `disc / a = +∞`.
+#[test]
+fn cylinder_chord_nearly_axial_unit_radius() {
+    let seg = Segment::new(DVec3::new(2.0, 0.0, -1.0), DVec3::Z, 0.0, 3.0).unwrap();
+    let chord = cylinder_chord(&seg, DVec3::ZERO, DVec3::new(1e-160, 0.0, 1.0), 1.0, 1.0);
+    assert_eq!(
+        chord, None,
+        "the segment is at distance 2 from an axis of radius 1"
+    );
+}
+
+// ------------------------------------------------------------------------------------
+// Check bugs the fuzzer found (the check was corrected; these pin the correction)
+// ------------------------------------------------------------------------------------
+
+/// A grazing ray whose crossing is uncertain by δs = 0.6 while `α = 1e-70` changes
+/// by 6e-67 per unit `s`: the check called the crossing "deep inside" at its own `s`
+/// and flagged `hit`'s `None`; exact rational arithmetic gives `α = 5.8e-71`, so the
+/// crossing is on the edge to within the uncertainty. Corrected: deep inside must
+/// hold over `s ± δs` (fuzz/regressions/parallelogram_hit/).
+#[test]
+fn hit_grazing_crossing_near_an_edge() {
+    checks::check_parallelogram_hit(&PlaneCase {
+        p: DVec3::new(-1.722, -1.722, -1.722),
+        a: DVec3::new(
+            -1.2176378772032348e66,
+            1.2176378772032348e66,
+            -4.771638044480921e50,
+        ),
+        b: DVec3::new(156.40035561789358, -15.799644382106386, 70.30035561784447),
+        seg: SegCase {
+            o: DVec3::new(8.010898801952271e-17, 0.0, 0.0),
+            w: DVec3::new(
+                -0.5773502691896258,
+                -0.5773502691896258,
+                -0.5773502691896258,
+            ),
+            s_min: 5.562687713215045e-309,
+            s_max: 1.993854295441009e81,
+        },
+        r: 0.0,
+    });
+}
+
+/// The second crash of the first `parallelogram_hit` run: `β = 3.7e-102` at a
+/// crossing uncertain by 5.6e-34, the same check bug as above.
+#[test]
+fn hit_grazing_crossing_near_an_edge_2() {
+    checks::check_parallelogram_hit(&PlaneCase {
+        p: DVec3::new(0.003173828125, 0.9999847412109375, 3.573698481364e-312),
+        a: DVec3::new(
+            -4.938241971448005e-29,
+            -4.938241971448005e-29,
+            4.938241971448005e-29,
+        ),
+        b: DVec3::new(-9.216643376092333e48, -1.0996858406386655e56, 1.7341e64),
+        seg: SegCase {
+            o: DVec3::new(0.003173828125, 0.9999847412109375, 4.938166619855423e-29),
+            w: DVec3::new(
+                -0.5773502691896258,
+                -0.5773502691896258,
+                -0.5773502691896258,
+            ),
+            s_min: 1.13434433580134e-309,
+            s_max: 0.0038909912109375,
+        },
+        r: 0.0,
+    });
+}
+
+/// A ray lying in the plane through its corner: `w·n̂` is 0 to rounding, and `hit`
+/// refuses by its documentation. The check (with zero tolerances at `x = 0`) had
+/// called the corner "deep inside"; corrected: no judgement where the rate is within
+/// its error of 0, and a point exactly on a face is in the band.
+#[test]
+fn hit_ray_in_plane_through_corner() {
+    let p = DVec3::new(0.003173828125, 0.9999847412109375, -4.2766429973085204e-29);
+    checks::check_parallelogram_hit(&PlaneCase {
+        p,
+        a: DVec3::new(0.4756341257344971, 0.0, 0.6956553539654209),
+        b: DVec3::new(
+            -0.9941971635445357,
+            -0.9941971635445357,
+            -0.9941971635445357,
+        ),
+        seg: SegCase {
+            o: p,
+            w: DVec3::new(
+                -0.5773502691896258,
+                -0.5773502691896258,
+                -0.5773502691896258,
+            ),
+            s_min: 0.0,
+            s_max: 0.0,
+        },
+        r: 0.0,
+    });
+}
+
+/// Nearly antiparallel edges (sin = 6.1e-5) and a point 1 off the plane: exact
+/// rational arithmetic showed the routine and the predicate both off by ~1e-8 in `α`
+/// (ε / sin²), beyond the first bound 1.4e-9. Corrected: the off-plane term
+/// `ε |h| / (|edge| sin²)` in `PlaneFrame::tols`.
+#[test]
+fn slab_nearly_antiparallel_edges_off_plane() {
+    checks::check_parallelogram_slab(&PlaneCase {
+        p: DVec3::new(0.0, 6.84470962353995e-310, 0.8125),
+        a: DVec3::new(0.7070959915933287, 0.0, -0.7070959915933287),
+        b: DVec3::new(-0.7070607521501339, 3.523812612599309e-5, 0.707131228402386),
+        seg: SegCase {
+            o: DVec3::new(0.1969745603273993, -1.393761021991033, 2.0094669263488276),
+            w: DVec3::new(0.21130596393970139, 0.5773209466185582, -0.7887016636212741),
+            s_min: 0.9999847412109375,
+            s_max: 1.999969482421875,
+        },
+        r: 0.9999847412109375,
+    });
+}
