@@ -160,6 +160,18 @@ pub const CONSISTENCY_LEADING_COEFF_REL: f64 = 1e-3;
 pub const CONSISTENCY_QB1D_CHORD_ULPS: f64 = 8.0;
 
 // --- Stiff and extreme cases (verify accuracy table) ---
+//
+// These bounds live in one table of their own, in the verify crate:
+// `verify/src/accuracy/bounds.rs` (one line per kernel and output, each with its
+// reason), checked by `verify/tests/accuracy.rs` and printed with the table by
+// `cargo run --release -p photon-verify -- accuracy`. They are in units of ε on the
+// maximum over each regime's inputs, against a 256-bit oracle, by the row's measure
+// (`rel`, or `cond`: error relative to the condition-scaled magnitude). In short:
+// 2 ε for Tr, the jacobians, the box kernel and sample_free_flight; 4 ε for the chord
+// integrals, sample_chord, Henyey–Greenstein value/sampling (8 ε for 1 − cos formed
+// as sin²/(1 + cos)), the Epanechnikov kernel and every chord, hit and closest-approach
+// routine; 8 ε for the estimator values (qb0d, qb1d, bb1d, pb3d, vb). They are not
+// repeated here as constants, so that there is one place to change them.
 
 // --- Fuzz invariants (fuzz/src/checks.rs, replayed by tests/fuzz_replay.rs) ---
 
