@@ -114,27 +114,84 @@ impl Segment {
         (x - self.origin).dot(self.dir)
     }
 
-    /// Clips the segment's range with the constraint `lo ≤ c(s) ≤ hi` for each affine
-    /// coordinate, returning the chord where they all hold.
+    /// Clips the segment's range with the constraints `lo ≤ c(σ) ≤ hi` on coordinates
+    /// affine in the local parameter `σ = s − s_ref`, returning the chord where they all
+    /// hold, in `σ` and in `s`.
     #[inline]
-    fn clip(&self, constraints: &[(Affine, f64, f64)]) -> Option<Chord> {
-        let (mut s0, mut s1) = (self.s_min, self.s_max);
+    fn clip(&self, s_ref: f64, constraints: &[(Affine, f64, f64)]) -> Option<LocalChord> {
+        let (mut lo_s, mut hi_s) = (self.s_min - s_ref, self.s_max - s_ref);
+        // Whether each end is still the segment's own (then it is s_min or s_max exactly).
+        let (mut lo_seg, mut hi_seg) = (true, true);
         for &(c, lo, hi) in constraints {
             let inv = 1.0 / c.rate;
             if inv.is_finite() {
                 let (a, b) = ((lo - c.at0) * inv, (hi - c.at0) * inv);
                 let (a, b) = if a <= b { (a, b) } else { (b, a) };
-                s0 = s0.max(a);
-                s1 = s1.min(b);
+                if a > lo_s {
+                    (lo_s, lo_seg) = (a, false);
+                }
+                if b < hi_s {
+                    (hi_s, hi_seg) = (b, false);
+                }
             } else if !(lo <= c.at0 && c.at0 <= hi) {
                 // Constant along the segment (to f64 range): all or nothing.
                 return None;
             }
         }
-        (s0 <= s1).then_some(Chord {
-            s_minus: s0,
-            s_plus: s1,
+        (lo_s <= hi_s).then(|| {
+            let mut chord = LocalChord::new(self, s_ref, lo_s, hi_s);
+            if lo_seg {
+                chord.global.s_minus = self.s_min;
+            }
+            if hi_seg {
+                chord.global.s_plus = self.s_max;
+            }
+            chord
         })
+    }
+
+    /// The local frame of a primitive at `centre`: the parameter `s_ref` of the foot of
+    /// the perpendicular from `centre` to the segment's line, and the offset
+    /// `y(s_ref) − centre`. Chords are computed in `σ = s − s_ref`, so their length
+    /// does not lose `ε · s` to the difference of two large parameters.
+    #[inline]
+    fn local_frame(&self, centre: DVec3) -> (f64, DVec3) {
+        let q = self.origin - centre;
+        let s_ref = -q.dot(self.dir);
+        (s_ref, q + self.dir * s_ref)
+    }
+}
+
+/// A chord in a local parameter: `s = s_ref + σ`, `σ ∈ [span.s_minus, span.s_plus]`,
+/// with `s_ref` near the primitive, so that the chord's length `span.length()` keeps
+/// full relative accuracy however far the segment's origin is. Integrals over the
+/// chord should be taken in `σ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalChord {
+    /// The segment parameter of the local origin.
+    pub s_ref: f64,
+    /// The chord in the local parameter `σ = s − s_ref`.
+    pub span: Chord,
+    /// The chord in the segment's parameter `s`, inside `[s_min, s_max]`.
+    pub global: Chord,
+}
+
+impl LocalChord {
+    #[inline]
+    fn new(seg: &Segment, s_ref: f64, lo: f64, hi: f64) -> Self {
+        // Clamped, since s_ref + (s_min − s_ref) may round past s_min.
+        let global = Chord {
+            s_minus: (s_ref + lo).clamp(seg.s_min, seg.s_max),
+            s_plus: (s_ref + hi).clamp(seg.s_min, seg.s_max),
+        };
+        Self {
+            s_ref,
+            span: Chord {
+                s_minus: lo,
+                s_plus: hi,
+            },
+            global,
+        }
     }
 }
 
@@ -175,6 +232,15 @@ pub struct Affine {
 }
 
 impl Affine {
+    /// The same coordinate in the parameter `s = s_ref + σ` when `self` is in `σ`.
+    #[inline]
+    fn to_global(self, s_ref: f64) -> Self {
+        Self {
+            at0: self.at0 - self.rate * s_ref,
+            rate: self.rate,
+        }
+    }
+
     /// `c(s)`.
     #[inline]
     #[must_use]
@@ -182,8 +248,8 @@ impl Affine {
         self.at0 + self.rate * s
     }
 
-    /// The coordinate along `seg` whose gradient in space is `grad`, relative to
-    /// `origin`: `c(s) = (y(s) − origin) · grad`.
+    /// The coordinate whose gradient in space is `grad`, along `seg`, from the offset
+    /// `y(s₀) − origin` at the parameter `s₀` where the coordinate is wanted as `at0`.
     #[inline]
     fn along(seg: &Segment, local_origin: DVec3, grad: DVec3) -> Self {
         Self {
@@ -239,6 +305,13 @@ pub struct SlabChord {
     pub alpha: Affine,
     /// `β(s)` of the foot point of `y(s)` on the plane.
     pub beta: Affine,
+    /// The chord in the local parameter `σ = s − s_ref` (full relative accuracy of
+    /// its length), with `α` and `β` as functions of `σ`.
+    pub local: LocalChord,
+    /// `α(σ)`.
+    pub local_alpha: Affine,
+    /// `β(σ)`.
+    pub local_beta: Affine,
 }
 
 impl Parallelogram {
@@ -345,16 +418,19 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn hit(&self, seg: &Segment) -> Option<PlaneHit> {
-        let q = seg.origin - self.origin;
+        let half_diagonal = (self.edge_a + self.edge_b) * 0.5;
+        let (s_ref, h) = seg.local_frame(self.origin + half_diagonal);
+        let h = h + half_diagonal; // the offset from the corner p
         let rate = seg.dir.dot(self.normal);
-        let s = -q.dot(self.normal) / rate;
+        let sigma = -h.dot(self.normal) / rate;
+        let s = s_ref + sigma;
         // NaN (0/0) and ±∞ fail this test too.
         if !(s >= seg.s_min && s <= seg.s_max) {
             return None;
         }
         let (da, db) = self.duals();
-        let alpha = Affine::along(seg, q, da).at(s);
-        let beta = Affine::along(seg, q, db).at(s);
+        let alpha = Affine::along(seg, h, da).at(sigma);
+        let beta = Affine::along(seg, h, db).at(sigma);
         ((0.0..=1.0).contains(&alpha) && (0.0..=1.0).contains(&beta)).then_some(PlaneHit {
             s,
             alpha,
@@ -377,13 +453,25 @@ impl Parallelogram {
         if !(r > 0.0 && r.is_finite()) {
             return None;
         }
-        let q = seg.origin - self.origin;
-        let height = Affine::along(seg, q, self.normal);
+        let half_diagonal = (self.edge_a + self.edge_b) * 0.5;
+        let (s_ref, h) = seg.local_frame(self.origin + half_diagonal);
+        let h = h + half_diagonal; // the offset from the corner p
+        let height = Affine::along(seg, h, self.normal);
         let (da, db) = self.duals();
-        let alpha = Affine::along(seg, q, da);
-        let beta = Affine::along(seg, q, db);
-        let chord = seg.clip(&[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)])?;
-        Some(SlabChord { chord, alpha, beta })
+        let alpha = Affine::along(seg, h, da);
+        let beta = Affine::along(seg, h, db);
+        let local = seg.clip(
+            s_ref,
+            &[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
+        )?;
+        Some(SlabChord {
+            chord: local.global,
+            alpha: alpha.to_global(s_ref),
+            beta: beta.to_global(s_ref),
+            local,
+            local_alpha: alpha,
+            local_beta: beta,
+        })
     }
 }
 
@@ -414,6 +502,11 @@ pub struct BoxChord {
     pub chord: Chord,
     /// `α(s)`, `β(s)`, `γ(s)`.
     pub coords: [Affine; 3],
+    /// The chord in the local parameter `σ = s − s_ref` (full relative accuracy of
+    /// its length).
+    pub local: LocalChord,
+    /// `α(σ)`, `β(σ)`, `γ(σ)`.
+    pub local_coords: [Affine; 3],
 }
 
 impl Parallelepiped {
@@ -492,14 +585,32 @@ impl Parallelepiped {
     #[inline]
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
-        let q = seg.origin - self.origin;
-        let coords = self.duals().map(|g| Affine::along(seg, q, g));
-        let chord = seg.clip(&[
-            (coords[0], 0.0, 1.0),
-            (coords[1], 0.0, 1.0),
-            (coords[2], 0.0, 1.0),
-        ])?;
-        Some(BoxChord { chord, coords })
+        let [a, b, d] = self.edges;
+        let (s_ref, h) = seg.local_frame(self.origin + (a + b + d) * 0.5);
+        // Coordinates from the offset to the corner p, in σ.
+        let h = h + (a + b + d) * 0.5;
+        let duals = self.duals();
+        let clip = |s_ref: f64, h: DVec3| {
+            let coords = duals.map(|g| Affine::along(seg, h, g));
+            let [ca, cb, cd] = coords;
+            Some((
+                seg.clip(s_ref, &[(ca, 0.0, 1.0), (cb, 0.0, 1.0), (cd, 0.0, 1.0)])?,
+                coords,
+            ))
+        };
+        let (first, _) = clip(s_ref, h)?;
+        // Once more about the chord's middle, which is inside the box: the coordinates
+        // there are O(1), so a nearly flat box's large dual vectors no longer multiply
+        // a large offset, and each face's crossing is as accurate as the geometry allows.
+        let mid = 0.5 * (first.span.s_minus + first.span.s_plus);
+        let (local, local_coords) = clip(s_ref + mid, h + seg.dir * mid)
+            .unwrap_or((first, duals.map(|g| Affine::along(seg, h, g))));
+        Some(BoxChord {
+            chord: local.global,
+            coords: local_coords.map(|c| c.to_global(local.s_ref)),
+            local,
+            local_coords,
+        })
     }
 }
 
@@ -523,22 +634,33 @@ impl Parallelepiped {
 #[inline]
 #[must_use]
 pub fn ball_chord(seg: &Segment, centre: DVec3, r: f64) -> Option<Chord> {
+    ball_chord_local(seg, centre, r).map(|c| c.global)
+}
+
+/// [`ball_chord`] in the local parameter `σ = s − s_ref` of the foot of the
+/// perpendicular from the centre: `σ ∈ [−√disc, √disc]` before clipping, so the length
+/// keeps full relative accuracy for a distant ball.
+///
+/// # Numerics
+///
+/// As [`ball_chord`].
+#[inline]
+#[must_use]
+pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalChord> {
     if !(centre.is_finite() && r > 0.0 && r.is_finite()) {
         return None;
     }
-    let q = seg.origin - centre;
-    let mid = -q.dot(seg.dir);
-    let perp = q + seg.dir * mid;
+    let (s_ref, perp) = seg.local_frame(centre);
     let disc = r * r - perp.length_squared();
     if !(disc >= 0.0) {
         return None;
     }
     let half = crate::math::sqrt(disc);
-    let chord = Chord {
-        s_minus: (mid - half).max(seg.s_min),
-        s_plus: (mid + half).min(seg.s_max),
+    let radial = Affine {
+        at0: 0.0,
+        rate: 1.0,
     };
-    (chord.s_minus <= chord.s_plus).then_some(chord)
+    seg.clip(s_ref, &[(radial, -half, half)])
 }
 
 /// The chord of `seg` through the finite cylinder of radius `r` around the beam
@@ -570,31 +692,34 @@ pub fn cylinder_chord(
     {
         return None;
     }
-    let q = seg.origin - origin;
-    let axial = Affine::along(seg, q, w);
-    let q_perp = q - w * axial.at0;
+    let half_axis = w * (0.5 * length);
+    let (s_ref, h) = seg.local_frame(origin + half_axis);
+    let h = h + half_axis; // the offset from the axis origin, in σ = s − s_ref
+    let axial = Affine::along(seg, h, w);
+    let q_perp = h - w * axial.at0;
     let w_perp = seg.dir - w * axial.rate;
     let a = w_perp.length_squared();
     if !(a > 0.0) {
         // Parallel to the axis: the radial distance is constant.
         return if q_perp.length_squared() <= r * r {
-            seg.clip(&[(axial, 0.0, length)])
+            seg.clip(s_ref, &[(axial, 0.0, length)]).map(|c| c.global)
         } else {
             None
         };
     }
-    let s_c = -q_perp.dot(w_perp) / a;
-    let disc = r * r - (q_perp + w_perp * s_c).length_squared();
+    let sigma_c = -q_perp.dot(w_perp) / a;
+    let disc = r * r - (q_perp + w_perp * sigma_c).length_squared();
     if !(disc >= 0.0) {
         return None;
     }
     let half = crate::math::sqrt(disc / a);
-    // The radial constraint `|s − s_c| ≤ half`, as an affine coordinate.
+    // The radial constraint `|σ − σ_c| ≤ half`, as an affine coordinate.
     let radial = Affine {
-        at0: -s_c,
+        at0: -sigma_c,
         rate: 1.0,
     };
-    seg.clip(&[(radial, -half, half), (axial, 0.0, length)])
+    seg.clip(s_ref, &[(radial, -half, half), (axial, 0.0, length)])
+        .map(|c| c.global)
 }
 
 /// Closest approach of a segment's line and a beam's line `x_b + t w_b`.

@@ -180,17 +180,19 @@ pub fn qb1d<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let slab = plane.frame.slab_chord(seg, r)?;
-    let (alpha, beta) = (slab.alpha, slab.beta);
+    // Integrate in the local parameter σ = s − s_ref: the chord's length keeps full
+    // relative accuracy however far the camera is.
+    let (alpha, beta, local) = (slab.local_alpha, slab.local_beta, slab.local);
     let exponent = Affine {
-        at0: plane.edge_exponent(alpha.at0, beta.at0),
+        at0: medium.sigma_t() * local.s_ref + plane.edge_exponent(alpha.at0, beta.at0),
         rate: medium.sigma_t() + plane.edge_exponent(alpha.rate, beta.rate),
     };
     let integral = estimate(
         exponent,
-        slab.chord,
+        local.span,
         u,
-        |s| {
-            let (o, w, t) = plane.shadow_ray(alpha.at(s), beta.at(s));
+        |sigma| {
+            let (o, w, t) = plane.shadow_ray(alpha.at(sigma), beta.at(sigma));
             visible(o, w, t)
         },
         sampling,

@@ -3,10 +3,10 @@
 use glam::DVec3;
 
 use super::{Contribution, Medium, at_point};
-use crate::geometry::{Segment, ball_chord};
+use crate::geometry::{Segment, ball_chord_local};
 use crate::kernel::Kernel;
 use crate::phase::Phase;
-use crate::transmittance::{chord_integral, transmittance};
+use crate::transmittance::{affine_chord_integral, transmittance};
 
 /// A photon point: a collision at `position` reached along the unit `dir`, with the
 /// weight `Φ` it carried into the collision (before its albedo).
@@ -133,7 +133,9 @@ pub fn pb2d<P: Phase>(
 /// # Numerics
 ///
 /// `None` if the segment misses the ball or `r` is not positive. The chord integral
-/// is [`chord_integral`]'s, accurate from optical depth 1e-12 to 1e4.
+/// is [`chord_integral`](crate::transmittance::chord_integral)'s, taken in the local
+/// parameter of the ball's centre: accurate from optical depth 1e-12 to 1e4, and for a
+/// ball far from the camera.
 #[inline]
 pub fn pb3d<P: Phase>(
     medium: &Medium<P>,
@@ -141,9 +143,12 @@ pub fn pb3d<P: Phase>(
     seg: &Segment,
     r: f64,
 ) -> Option<Contribution> {
-    let chord = ball_chord(seg, photon.position, r)?;
+    let chord = ball_chord_local(seg, photon.position, r)?;
     let k = Kernel::Box.k3(0.0, r)?;
-    let integral = chord_integral(medium.sigma_t(), chord.s_minus, chord.s_plus)?;
+    // In the local parameter σ = s − s_ref, so the chord's length keeps full accuracy.
+    let sigma_t = medium.sigma_t();
+    let (lo, hi) = (chord.span.s_minus, chord.span.s_plus);
+    let integral = affine_chord_integral(sigma_t * chord.s_ref, sigma_t, lo, hi)?;
     let value = k * integral * photon.scattered(medium, seg.dir())?;
-    Contribution::finite(value, chord, 1.0, 0)
+    Contribution::finite(value, chord.global, 1.0, 0)
 }

@@ -177,19 +177,20 @@ pub fn vb<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let bc = volume.frame.chord(seg)?;
-    let at0 = bc.coords.map(|c| c.at0);
-    let rate = bc.coords.map(|c| c.rate);
+    // Integrate in the local parameter σ = s − s_ref (full relative accuracy of the
+    // chord's length).
+    let (coords, local) = (bc.local_coords, bc.local);
     let exponent = Affine {
-        at0: volume.edge_exponent(at0),
-        rate: medium.sigma_t() + volume.edge_exponent(rate),
+        at0: medium.sigma_t() * local.s_ref + volume.edge_exponent(coords.map(|c| c.at0)),
+        rate: medium.sigma_t() + volume.edge_exponent(coords.map(|c| c.rate)),
     };
     let mut rays = 0;
     let integral = estimate(
         exponent,
-        bc.chord,
+        local.span,
         u,
-        |s| {
-            let (seen, n) = volume.visibility(bc.coords.map(|c| c.at(s)), &mut visible);
+        |sigma| {
+            let (seen, n) = volume.visibility(coords.map(|c| c.at(sigma)), &mut visible);
             rays += n;
             seen
         },
