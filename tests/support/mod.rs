@@ -4,4 +4,5 @@
 
 pub mod chi2;
 pub mod quad;
+pub mod scenes;
 pub mod tolerance;

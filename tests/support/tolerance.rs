@@ -125,6 +125,40 @@ pub const CHORD_WEIGHT_REL: f64 = 8.0 * EPS;
 
 // --- Unbiasedness and consistency (tests/unbiased.rs) ---
 
+/// The unbiasedness bound `|mean − exact| < 5 σ̂/√N`: a two-sided normal tail of 5.7e-7
+/// per configuration, so ~1e-3 over the ~1.2e3 checks of the file. Occlusion and
+/// sample sizes are chosen so that the mean is close to normal: ≥ 80 draws of each kind
+/// (visible, occluded) and `|skew|/√N ≤ UNBIASED_SKEW_ROOT_N`.
+pub const UNBIASED_SIGMA: f64 = 5.0;
+/// A family of `M` z-scores passes if `mean z² ≤ 1 + 6 √(2/M)`: `Σ z²` is `χ²_M`
+/// (mean `M`, sd `√(2M)`); 6 sd is a tail (Wilson–Hilferty) of 2e-5 at `M = 20`,
+/// 6e-7 at `M = 100`, 1e-7 at `M = 400`.
+/// It catches a bias spread thinly over many configurations.
+pub const UNBIASED_CHI2_SIGMA: f64 = 6.0;
+/// Target of each double-exponential panel, relative to `|f(mid)|·width`: panels have
+/// optical depth ≤ 1/2, where the rule reaches ~ε with a few dozen points.
+pub const UNBIASED_QUAD_REL: f64 = 1e-13;
+/// Deterministic allowance relative to `∫ T` (added to the 5σ bound, and the whole bound
+/// where σ̂ = 0: fully visible control variates, deterministic P-B3D): panel targets
+/// 1e-13, plus exponents up to ~150 rounded differently by the crate and here (≤ 10
+/// roundings, 150 · 10 · ε ≈ 3e-13 in `T`), ×100.
+pub const UNBIASED_FLOOR_REL: f64 = 1e-10;
+/// Deterministic allowance for the chord endpoints, relative to the segment's extent
+/// (times `max T`): the crate and this file clip the same affine coordinates with
+/// different roundings; a ray grazing at `|cos θ| ≥ 1e-4` amplifies them by `1/|cos θ|`,
+/// ≤ 1e4 · 8ε ≈ 2e-11; a ball chord grazing at `1 − d/r ≥ 1e-6` gets
+/// `δ(half) ≈ ε |q| / √(2e-6) ≲ 1e-12 |q|`.
+pub const UNBIASED_ENDPOINT_REL: f64 = 1e-10;
+/// Self-check of the 2D Q-B0D reference: panel counts doubled in both dimensions must
+/// change it by less than this, relative. Both routes are ~1e-13 accurate when every
+/// visibility kink is a panel boundary; a missed kink leaves ~1e-5.
+pub const UNBIASED_QB0D_REFINE_REL: f64 = 1e-9;
+/// Largest `|skewness| / √N` of a single-sample estimate (exact, by quadrature) for
+/// which the 5σ rule is applied; `N` is raised to meet it. The Edgeworth correction to
+/// the normal tail at 5σ is `φ(5) (skew/(6√N)) (5² − 1)` ≈ 3e-7 at 0.05: the false-alarm
+/// rate stays within ~2× of the nominal 5.7e-7, and `σ̂²` is then good to ~5%.
+pub const UNBIASED_SKEW_ROOT_N: f64 = 0.05;
+
 // --- Unbiasedness and consistency (tests/consistency.rs) ---
 
 /// Window-integral identities: the stratified Monte Carlo estimate may differ from the
