@@ -19,6 +19,20 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Render a scene with one estimator: linear EXR, tone-mapped PNG, JSON sidecar.
+    Render(crate::commands::RenderArgs),
+    /// Radiance along one ray, with its standard error from independent passes (JSON).
+    Probe(crate::commands::ProbeArgs),
+    /// List the built-in scenes.
+    Scenes,
+    /// Write a built-in scene as TOML (to stdout, or to --out).
+    Export {
+        /// The built-in scene.
+        name: String,
+        /// The file to write.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the accuracy table: every kernel over stiff and extreme regimes against a
     /// 256-bit oracle, as Markdown.
     Accuracy {
@@ -40,7 +54,21 @@ pub enum Command {
 /// Runs the parsed command line.
 #[must_use]
 pub fn run(cli: Cli) -> ExitCode {
+    let done = |r: Result<(), String>| match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("photon-verify: {e}");
+            ExitCode::from(2)
+        }
+    };
     match cli.command {
+        Command::Render(args) => done(crate::commands::render(args)),
+        Command::Probe(args) => done(crate::commands::probe(args)),
+        Command::Scenes => {
+            crate::commands::scenes();
+            ExitCode::SUCCESS
+        }
+        Command::Export { name, out } => done(crate::commands::export(&name, out)),
         Command::Accuracy {
             out,
             threads,
@@ -55,11 +83,11 @@ pub fn run(cli: Cli) -> ExitCode {
             let report = accuracy::evaluate(&cfg);
             let table = report.markdown();
             print!("{table}");
-            if let Some(path) = out {
-                if let Err(e) = std::fs::write(&path, &table) {
-                    eprintln!("photon-verify: cannot write {}: {e}", path.display());
-                    return ExitCode::from(2);
-                }
+            if let Some(path) = out
+                && let Err(e) = std::fs::write(&path, &table)
+            {
+                eprintln!("photon-verify: cannot write {}: {e}", path.display());
+                return ExitCode::from(2);
             }
             let failures = report.failures().count();
             eprintln!(

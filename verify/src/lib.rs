@@ -27,6 +27,18 @@
 //! ```
 
 #![warn(missing_docs)]
+// `!(x > 0.0)` is true for NaN as well: the idiom that rejects non-finite input in the
+// same test as out-of-range input.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accuracy;
 pub mod cli;
+pub mod commands;
+pub mod integrator;
+pub mod output;
+pub mod photon;
+pub mod query;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+pub mod transport;

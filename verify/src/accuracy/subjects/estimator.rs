@@ -315,7 +315,7 @@ impl Med {
 /// `[0.9, 0.9999]`.
 fn forward_g(g: &mut Gen, i: usize) -> f64 {
     let sign = g.sign();
-    if i % 2 == 0 {
+    if i.is_multiple_of(2) {
         sign * (1.0 - 10f64.powi(-(((i / 2) % 4 + 1) as i32)))
     } else {
         sign * g.range(0.9, 0.9999)

@@ -1,0 +1,797 @@
+//! The estimators on full scenes: one render pass of any photon estimator, and the
+//! reference volumetric path tracer `pt`, over the same decomposition of the image.
+//!
+//! A camera ray's radiance is split by where its light last scattered before the
+//! camera: in the medium along the primary ray (the *volume* component, which each
+//! estimator computes its own way) or on the first surface it meets (the *surface*
+//! component, the same path tracing for every estimator, weighted by the camera
+//! transmittance in closed form). `--volume-only` renders the first alone.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use glam::DVec3;
+use photon_kernels::control_variate::ChordSampling;
+use photon_kernels::estimator::{Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d, vb, vp0d};
+use photon_kernels::geometry::Segment;
+use photon_kernels::kernel::Kernel;
+use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
+use photon_kernels::transmittance::{sample_chord, sample_free_flight};
+use rayon::prelude::*;
+
+use crate::photon::{self, Coverage, Needs, Orders, PhotonMap, TraceSettings, TraceStats};
+use crate::query::PrimitiveIndex;
+use crate::sampling::{Rng, cosine_hemisphere};
+use crate::scene::Scene;
+use crate::transport::sample_light;
+
+/// An estimator, by its command-line name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimator {
+    /// Reference volumetric path tracer with next-event estimation.
+    Pt,
+    /// Point × point, 3D blur.
+    Pp3d,
+    /// Point × beam, 2D blur.
+    Pb2d,
+    /// Point × beam, 3D blur (chord).
+    Pb3d,
+    /// Beam × beam, 1D blur.
+    Bb1d,
+    /// Plane × beam, unblurred.
+    Qb0d,
+    /// Plane × beam, 1D blur (control variate by default).
+    Qb1d,
+    /// Volume × point, unblurred.
+    Vp0d,
+    /// Volume × beam, unblurred (chord).
+    Vb,
+}
+
+impl Estimator {
+    /// Every estimator with its name.
+    pub const ALL: [(Estimator, &'static str); 9] = [
+        (Estimator::Pt, "pt"),
+        (Estimator::Pp3d, "pp3d"),
+        (Estimator::Pb2d, "pb2d"),
+        (Estimator::Pb3d, "pb3d"),
+        (Estimator::Bb1d, "bb1d"),
+        (Estimator::Qb0d, "qb0d"),
+        (Estimator::Qb1d, "qb1d"),
+        (Estimator::Vp0d, "vp0d"),
+        (Estimator::Vb, "vb"),
+    ];
+
+    /// Parses a name; the error lists the valid ones.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .iter()
+            .find(|(_, n)| *n == name)
+            .map(|(e, _)| *e)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|(_, n)| *n).collect();
+                format!(
+                    "unknown estimator `{name}`; valid estimators: {}",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(e, _)| *e == self)
+            .map(|(_, n)| *n)
+            .unwrap_or("?")
+    }
+
+    /// The blur dimension, which sets the progressive radius exponent (0: unblurred).
+    pub fn blur_dimension(self) -> u32 {
+        match self {
+            Estimator::Pp3d | Estimator::Pb3d => 3,
+            Estimator::Pb2d => 2,
+            Estimator::Bb1d | Estimator::Qb1d => 1,
+            Estimator::Pt | Estimator::Qb0d | Estimator::Vp0d | Estimator::Vb => 0,
+        }
+    }
+
+    /// The primitives photon tracing must build: the estimator's own, plus what it
+    /// cannot carry: beams (and for volumes planes) on segments leaving a surface or light.
+    pub fn needs(self) -> Needs {
+        let mut n = Needs::default();
+        match self {
+            Estimator::Pt => {}
+            Estimator::Pp3d | Estimator::Pb2d | Estimator::Pb3d => n.points = true,
+            Estimator::Bb1d => n.beams = Coverage::All,
+            Estimator::Qb0d | Estimator::Qb1d => {
+                n.planes = Coverage::All;
+                n.beams = Coverage::FromSurfaces;
+            }
+            Estimator::Vp0d | Estimator::Vb => {
+                n.volumes = true;
+                n.planes = Coverage::FromSurfaces;
+                n.beams = Coverage::FromSurfaces;
+            }
+        }
+        n
+    }
+}
+
+/// The settings of a render.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    /// Which estimator renders the volume component.
+    pub estimator: Estimator,
+    /// Photon paths per pass.
+    pub photons: u64,
+    /// Blur radius of the first pass (world units).
+    pub radius: f64,
+    /// Progressive radius reduction `α` (Knaus & Zwicker 2011); 1 keeps the radius.
+    pub alpha: f64,
+    /// Control variate for chord integrals (`qb1d`, `vb`).
+    pub control_variate: bool,
+    /// Medium-scattering orders to keep.
+    pub orders: Orders,
+    /// Only the volume component.
+    pub volume_only: bool,
+    /// Seed.
+    pub seed: u64,
+    /// Kernel shape for the blurred estimators.
+    pub kernel: Kernel,
+    /// Path length limit.
+    pub max_depth: u32,
+}
+
+impl Settings {
+    /// The blur radius in pass `k` (0-based): `r_k^d = r_0^d Π_{j<k} (j + 1 + α − 1)/(j + 1)`,
+    /// the progressive photon mapping sequence for blur dimension `d`.
+    pub fn radius_at(&self, pass: u64) -> f64 {
+        let d = self.estimator.blur_dimension();
+        if d == 0 || self.alpha >= 1.0 {
+            return self.radius;
+        }
+        let mut ratio = 1.0f64;
+        for j in 1..=pass {
+            ratio *= (j as f64 - 1.0 + self.alpha + 1.0) / (j as f64 + 1.0);
+        }
+        self.radius * ratio.powf(1.0 / d as f64)
+    }
+}
+
+/// Counters of one pass.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct PassStats {
+    /// From photon tracing.
+    pub trace: TraceStats,
+    /// Camera segments queried.
+    pub segments: u64,
+    /// Primitive–segment kernel evaluations.
+    pub evaluations: u64,
+    /// Shadow rays traced for plane and volume samples.
+    pub shadow_rays: u64,
+    /// Visibility queries answered without a ray (primitive touching no geometry).
+    pub shadow_rays_skipped: u64,
+    /// Primitives built, by kind: points, beams, planes, volumes.
+    pub primitives: [u64; 4],
+    /// Seconds spent tracing photons and building BVHs.
+    pub build_seconds: f64,
+    /// Seconds spent rendering.
+    pub render_seconds: f64,
+}
+
+/// The photon primitives of a pass with their BVHs.
+pub struct Primitives {
+    points: PrimitiveIndex<photon_kernels::estimator::PhotonPoint>,
+    beams: PrimitiveIndex<photon_kernels::estimator::PhotonBeam>,
+    planes: PrimitiveIndex<photon_kernels::estimator::PhotonPlane>,
+    volumes: PrimitiveIndex<photon_kernels::estimator::PhotonVolume>,
+    /// Tracing statistics.
+    pub stats: TraceStats,
+}
+
+impl Primitives {
+    /// Traces photons and indexes what the estimator needs, with boxes for radius `r`.
+    pub fn build(scene: &Scene, settings: &Settings, pass: u64, r: f64) -> Self {
+        let trace = TraceSettings {
+            paths: settings.photons,
+            needs: settings.estimator.needs(),
+            orders: settings.orders,
+            seed: settings.seed,
+            pass,
+            max_depth: settings.max_depth,
+        };
+        let map: PhotonMap = photon::trace(scene, &trace);
+        let pad = |(lo, hi): (DVec3, DVec3), r: f64| (lo - DVec3::splat(r), hi + DVec3::splat(r));
+        let planes_r = if settings.estimator == Estimator::Qb1d {
+            r
+        } else {
+            0.0
+        };
+        Self {
+            points: PrimitiveIndex::build(map.points, |p| pad((p.position(), p.position()), r)),
+            beams: PrimitiveIndex::build(map.beams, |b| {
+                let e = b.edge();
+                pad(
+                    photon::bounds(&[b.origin(), b.origin() + e.dir * e.length]),
+                    r,
+                )
+            }),
+            planes: PrimitiveIndex::build(map.planes, |q| {
+                let f = q.frame();
+                let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
+                pad(photon::bounds(&[p, p + a, p + b, p + a + b]), planes_r)
+            }),
+            volumes: PrimitiveIndex::build(map.volumes, |v| {
+                let f = v.frame();
+                let [a, b, d] = f.edges();
+                let p = f.origin();
+                let corners: Vec<DVec3> = (0..8)
+                    .map(|k| {
+                        p + a * f64::from(k & 1)
+                            + b * f64::from((k >> 1) & 1)
+                            + d * f64::from((k >> 2) & 1)
+                    })
+                    .collect();
+                photon::bounds(&corners)
+            }),
+            stats: map.stats,
+        }
+    }
+
+    /// Counts by kind: points, beams, planes, volumes.
+    pub fn counts(&self) -> [u64; 4] {
+        [
+            self.points.len(),
+            self.beams.len(),
+            self.planes.len(),
+            self.volumes.len(),
+        ]
+        .map(|n| n as u64)
+    }
+}
+
+/// One pass: the photon primitives traced for it (none for `pt`), its blur radius,
+/// and its counters. Everything a camera ray needs.
+pub struct Pass<'a> {
+    scene: &'a Scene,
+    settings: Settings,
+    prims: Option<Primitives>,
+    r: f64,
+    index: u64,
+    counters: Counters,
+    build_seconds: f64,
+}
+
+impl<'a> Pass<'a> {
+    /// Traces the photons of pass `index` and builds their BVHs.
+    pub fn new(scene: &'a Scene, settings: &Settings, index: u64) -> Self {
+        let r = settings.radius_at(index);
+        let t0 = std::time::Instant::now();
+        let prims = (settings.estimator != Estimator::Pt)
+            .then(|| Primitives::build(scene, settings, index, r));
+        Self {
+            scene,
+            settings: *settings,
+            prims,
+            r,
+            index,
+            counters: Counters::default(),
+            build_seconds: t0.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The blur radius of this pass.
+    pub fn radius(&self) -> f64 {
+        self.r
+    }
+
+    /// Primitives by kind: points, beams, planes, volumes.
+    pub fn primitive_counts(&self) -> [u64; 4] {
+        self.prims.as_ref().map_or([0; 4], Primitives::counts)
+    }
+
+    /// The radiance arriving at `origin` from direction `−dir`, one sample; `inside`
+    /// says whether `origin` is in the medium.
+    pub fn radiance(&self, origin: DVec3, dir: DVec3, inside: bool, rng: &mut Rng) -> DVec3 {
+        let mut intervals = Vec::new();
+        pixel(
+            self.scene,
+            &self.settings,
+            self.prims.as_ref(),
+            self.r,
+            origin,
+            dir,
+            inside,
+            rng,
+            &mut intervals,
+            &self.counters,
+        )
+    }
+
+    /// Renders the image (linear RGB, row-major, one jittered sample per pixel, rows in
+    /// parallel). `None` if `stop` was raised before the pass finished.
+    pub fn render(&self, stop: &AtomicBool) -> Option<(Vec<DVec3>, PassStats)> {
+        let t1 = std::time::Instant::now();
+        let (scene, settings) = (self.scene, &self.settings);
+        let cam = scene.camera;
+        let (w, h) = (cam.width as usize, cam.height as usize);
+        let camera_inside = scene.in_medium(cam.position);
+        let rows: Vec<Option<Vec<DVec3>>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let mut row = Vec::with_capacity(w);
+                let mut intervals = Vec::new();
+                for x in 0..w {
+                    let mut rng = Rng::new(settings.seed, 2 + 2 * self.index, (y * w + x) as u64);
+                    let [jx, jy] = rng.pair();
+                    let dir = cam.direction(x as f64 + jx, y as f64 + jy);
+                    row.push(pixel(
+                        scene,
+                        settings,
+                        self.prims.as_ref(),
+                        self.r,
+                        cam.position,
+                        dir,
+                        camera_inside,
+                        &mut rng,
+                        &mut intervals,
+                        &self.counters,
+                    ));
+                }
+                Some(row)
+            })
+            .collect();
+        let mut image = Vec::with_capacity(w * h);
+        for row in rows {
+            image.extend(row?);
+        }
+        let mut stats = self.stats();
+        stats.render_seconds = t1.elapsed().as_secs_f64();
+        Some((image, stats))
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> PassStats {
+        let mut stats = self.counters.stats();
+        if let Some(p) = &self.prims {
+            stats.trace = p.stats;
+            stats.primitives = p.counts();
+        }
+        stats.build_seconds = self.build_seconds;
+        stats
+    }
+}
+
+#[derive(Default)]
+struct Counters {
+    segments: AtomicU64,
+    evaluations: AtomicU64,
+    shadow_rays: AtomicU64,
+    skipped: AtomicU64,
+}
+
+impl Counters {
+    fn stats(&self) -> PassStats {
+        PassStats {
+            segments: self.segments.load(Ordering::Relaxed),
+            evaluations: self.evaluations.load(Ordering::Relaxed),
+            shadow_rays: self.shadow_rays.load(Ordering::Relaxed),
+            shadow_rays_skipped: self.skipped.load(Ordering::Relaxed),
+            ..PassStats::default()
+        }
+    }
+}
+
+/// The camera ray's radiance: volume component by the estimator, surface component by
+/// path tracing from the first surface.
+#[allow(clippy::too_many_arguments)]
+fn pixel(
+    scene: &Scene,
+    settings: &Settings,
+    prims: Option<&Primitives>,
+    r: f64,
+    origin: DVec3,
+    dir: DVec3,
+    inside: bool,
+    rng: &mut Rng,
+    intervals: &mut Vec<(f64, f64)>,
+    counters: &Counters,
+) -> DVec3 {
+    let Some(medium) = scene.medium else {
+        return if settings.volume_only {
+            DVec3::ZERO
+        } else {
+            surface(scene, settings, origin, dir, 1.0, None, rng)
+        };
+    };
+    let sigma_t = medium.sigma_t().x;
+    // Beyond 50 optical depths the camera transmittance is below 2e-22.
+    let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
+    let t_max = scene.clip_distance.map_or(t_max, |d| d.min(t_max));
+    let hit = scene.medium_intervals(origin, dir, t_max, inside, None, intervals);
+    let mut l = DVec3::ZERO;
+    let mut tr_before = 1.0;
+    for &(s0, s1) in intervals.iter() {
+        let Some(seg) = Segment::new(origin + dir * s0, dir, 0.0, s1 - s0) else {
+            continue;
+        };
+        counters.segments.fetch_add(1, Ordering::Relaxed);
+        let v = match medium.hg() {
+            Some(hg) => {
+                volume::<HenyeyGreenstein>(scene, settings, prims, r, &seg, hg, rng, counters)
+            }
+            None => volume::<Isotropic>(scene, settings, prims, r, &seg, Isotropic, rng, counters),
+        };
+        l += v * tr_before;
+        tr_before *= (-sigma_t * (s1 - s0)).exp();
+    }
+    if !settings.volume_only
+        && let Some(h) = hit
+    {
+        l += surface(scene, settings, origin, dir, tr_before, Some(h), rng);
+    }
+    l
+}
+
+/// The volume component along one medium segment.
+#[allow(clippy::too_many_arguments)]
+fn volume<P: Phase + Send + Sync>(
+    scene: &Scene,
+    settings: &Settings,
+    prims: Option<&Primitives>,
+    r: f64,
+    seg: &Segment,
+    phase: P,
+    rng: &mut Rng,
+    counters: &Counters,
+) -> DVec3 {
+    let m = scene.medium.expect("volume() is called only with a medium");
+    let kmedium = KMedium::new(m.sigma_s.x, m.sigma_a.x, phase).expect("validated when loading");
+    let Some(prims) = prims else {
+        return pt_volume(scene, settings, &kmedium, seg, rng);
+    };
+    let mut l = DVec3::ZERO;
+    let mut evals = 0u64;
+    let mut rays = 0u64;
+    let mut skipped = 0u64;
+    let sampling = if settings.control_variate {
+        ChordSampling::ControlVariate
+    } else {
+        ChordSampling::Naive
+    };
+    let (o, w, s_max) = (seg.origin(), seg.dir(), seg.s_max());
+    let kernel = settings.kernel;
+    // Beams: all of bb1d, or single scattering for planes and volumes.
+    prims.beams.for_each_on_ray(o, w, s_max, |b| {
+        evals += 1;
+        if let Some(c) = bb1d(&kmedium, &b.prim, seg, kernel, r) {
+            l += b.power() * c.value;
+        }
+    });
+    match settings.estimator {
+        Estimator::Pp3d => {
+            let u = rng.uniform();
+            if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, u) {
+                let y = seg.at(camera.0);
+                prims.points.for_each_at_point(y, |p| {
+                    evals += 1;
+                    if let Some(c) = pp3d(&kmedium, &p.prim, seg, camera, kernel, r) {
+                        l += p.power() * c.value;
+                    }
+                });
+            }
+        }
+        Estimator::Pb2d | Estimator::Pb3d => {
+            let is_2d = settings.estimator == Estimator::Pb2d;
+            prims.points.for_each_on_ray(o, w, s_max, |p| {
+                evals += 1;
+                let c = if is_2d {
+                    pb2d(&kmedium, &p.prim, seg, kernel, r)
+                } else {
+                    pb3d(&kmedium, &p.prim, seg, r)
+                };
+                if let Some(c) = c {
+                    l += p.power() * c.value;
+                }
+            });
+        }
+        _ => {}
+    }
+    // Planes: qb0d / qb1d, and order 2 (qb0d) for the volume estimators.
+    if !prims.planes.is_empty() {
+        let blurred = settings.estimator == Estimator::Qb1d;
+        prims.planes.for_each_on_ray(o, w, s_max, |q| {
+            evals += 1;
+            let visible = shadow_test(scene, q.needs_visibility, &mut rays, &mut skipped);
+            let c = if blurred {
+                let u = [rng.uniform()];
+                qb1d(&kmedium, &q.prim, seg, r, &u, sampling, visible)
+            } else {
+                qb0d(&kmedium, &q.prim, seg, visible)
+            };
+            if let Some(c) = c {
+                l += q.power() * c.value;
+            }
+        });
+    }
+    match settings.estimator {
+        Estimator::Vb => prims.volumes.for_each_on_ray(o, w, s_max, |v| {
+            evals += 1;
+            let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
+            let u = [rng.uniform()];
+            if let Some(c) = vb(&kmedium, &v.prim, seg, &u, sampling, visible) {
+                l += v.power() * c.value;
+            }
+        }),
+        Estimator::Vp0d => {
+            if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, rng.uniform()) {
+                let y = seg.at(camera.0);
+                prims.volumes.for_each_at_point(y, |v| {
+                    evals += 1;
+                    let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
+                    if let Some(c) = vp0d(&kmedium, &v.prim, seg, camera, visible) {
+                        l += v.power() * c.value;
+                    }
+                });
+            }
+        }
+        _ => {}
+    }
+    counters.evaluations.fetch_add(evals, Ordering::Relaxed);
+    counters.shadow_rays.fetch_add(rays, Ordering::Relaxed);
+    counters.skipped.fetch_add(skipped, Ordering::Relaxed);
+    l
+}
+
+/// The visibility closure of a plane or volume sample: an exact shadow ray, or none at
+/// all for a primitive whose bounds touch no geometry. Counts both.
+fn shadow_test<'a>(
+    scene: &'a Scene,
+    needs: bool,
+    rays: &'a mut u64,
+    skipped: &'a mut u64,
+) -> impl FnMut(DVec3, DVec3, f64) -> bool + 'a {
+    move |p, d, dist| {
+        if needs {
+            *rays += 1;
+            !scene.occluded(p, d, dist, [None, None])
+        } else {
+            *skipped += 1;
+            true
+        }
+    }
+}
+
+/// `pt`'s volume component along a segment: a camera vertex `y(s)` sampled ∝ `Tr` on the
+/// segment (weight `∫ Tr`), times `σ_s` and the path-traced in-scattered radiance.
+fn pt_volume<P: Phase>(
+    scene: &Scene,
+    settings: &Settings,
+    medium: &KMedium<P>,
+    seg: &Segment,
+    rng: &mut Rng,
+) -> DVec3 {
+    let Some((s, weight)) = sample_chord(medium.sigma_t(), 0.0, seg.s_max(), rng.uniform()) else {
+        return DVec3::ZERO;
+    };
+    let y = seg.at(s);
+    trace_from(
+        scene,
+        settings,
+        medium,
+        Vertex::Medium,
+        y,
+        seg.dir(),
+        1,
+        true,
+        rng,
+    ) * (weight * medium.sigma_s())
+}
+
+/// The surface component: the first surface's emission and reflected radiance, times
+/// the camera transmittance `tr` to it.
+fn surface(
+    scene: &Scene,
+    settings: &Settings,
+    origin: DVec3,
+    dir: DVec3,
+    tr: f64,
+    hit: Option<crate::transport::SurfaceHit>,
+    rng: &mut Rng,
+) -> DVec3 {
+    let hit = match hit {
+        Some(h) => h,
+        None => match scene.first_hit(origin, dir, f64::INFINITY, None) {
+            Some(h) => h,
+            None => return DVec3::ZERO,
+        },
+    };
+    if scene.is_boundary(hit.triangle) {
+        return DVec3::ZERO;
+    }
+    let x = origin + dir * hit.t;
+    let tri = &scene.triangles[hit.triangle as usize];
+    let mut l = DVec3::ZERO;
+    if settings.orders.contains(0) && tri.normal.dot(dir) < 0.0 {
+        l += scene.materials[tri.material as usize].emission;
+    }
+    let inside = scene.in_medium(x);
+    let run = |rng: &mut Rng| match scene.medium {
+        Some(m) => match m.hg() {
+            Some(hg) => {
+                let km = KMedium::new(m.sigma_s.x, m.sigma_a.x, hg).expect("validated");
+                trace_from(
+                    scene,
+                    settings,
+                    &km,
+                    Vertex::Surface(hit.triangle),
+                    x,
+                    dir,
+                    0,
+                    inside,
+                    rng,
+                )
+            }
+            None => {
+                let km = KMedium::new(m.sigma_s.x, m.sigma_a.x, Isotropic).expect("validated");
+                trace_from(
+                    scene,
+                    settings,
+                    &km,
+                    Vertex::Surface(hit.triangle),
+                    x,
+                    dir,
+                    0,
+                    inside,
+                    rng,
+                )
+            }
+        },
+        None => {
+            let km = KMedium::new(0.0, 0.0, Isotropic).expect("vacuum");
+            trace_from(
+                scene,
+                settings,
+                &km,
+                Vertex::Surface(hit.triangle),
+                x,
+                dir,
+                0,
+                false,
+                rng,
+            )
+        }
+    };
+    (l + run(rng)) * tr
+}
+
+/// A scattering vertex of a path traced from the camera.
+#[derive(Clone, Copy)]
+enum Vertex {
+    /// In the medium.
+    Medium,
+    /// On a surface triangle.
+    Surface(u32),
+}
+
+/// Volumetric path tracing from a scattering vertex `x` reached along `w_c` (the
+/// direction of travel from the camera side), `m` medium vertices so far: next-event
+/// estimation at every vertex, phase or cosine sampling to continue, free-flight
+/// sampling between vertices (weight `σ_s/σ_t` per medium vertex), Russian roulette.
+/// Counts only light whose medium-scattering order is in `settings.orders`.
+#[allow(clippy::too_many_arguments)]
+fn trace_from<P: Phase>(
+    scene: &Scene,
+    settings: &Settings,
+    medium: &KMedium<P>,
+    mut vertex: Vertex,
+    mut x: DVec3,
+    mut w_c: DVec3,
+    mut m: u32,
+    mut inside: bool,
+    rng: &mut Rng,
+) -> DVec3 {
+    let (sigma_t, albedo_medium) = (medium.sigma_t(), medium.albedo());
+    let mut throughput = DVec3::ONE;
+    let mut l = DVec3::ZERO;
+    for depth in 0..settings.max_depth {
+        // Next-event estimation, then the next direction.
+        let (wn, skip) = match vertex {
+            Vertex::Medium => {
+                if settings.orders.contains(m)
+                    && let Some(ls) = sample_light(scene, x, rng)
+                {
+                    let tr =
+                        scene.shadow_transmittance(x, ls.dir, ls.dist, inside, [None, ls.triangle]);
+                    if tr > 0.0 {
+                        let f = medium.phase().eval(ls.dir.dot(w_c)).unwrap_or(0.0);
+                        l += throughput * ls.weight * (tr * f);
+                    }
+                }
+                let Some(wn) = medium.phase().sample(w_c, rng.pair()) else {
+                    break;
+                };
+                (wn.normalize(), None)
+            }
+            Vertex::Surface(tri) => {
+                let t = &scene.triangles[tri as usize];
+                let albedo = scene.materials[t.material as usize].albedo;
+                let n = if t.normal.dot(w_c) < 0.0 {
+                    t.normal
+                } else {
+                    -t.normal
+                };
+                if settings.orders.contains(m)
+                    && let Some(ls) = sample_light(scene, x, rng)
+                {
+                    let cos = n.dot(ls.dir);
+                    if cos > 0.0 {
+                        let tr = scene.shadow_transmittance(
+                            x,
+                            ls.dir,
+                            ls.dist,
+                            inside,
+                            [Some(tri), ls.triangle],
+                        );
+                        l += throughput
+                            * albedo
+                            * ls.weight
+                            * (tr * cos * std::f64::consts::FRAC_1_PI);
+                    }
+                }
+                if albedo == DVec3::ZERO {
+                    break;
+                }
+                throughput *= albedo;
+                (cosine_hemisphere(n, rng.pair()), Some(tri))
+            }
+        };
+        if depth >= 3 {
+            let q = throughput.max_element().min(1.0);
+            if rng.uniform() >= q {
+                break;
+            }
+            throughput /= q;
+        }
+        // Find the next vertex, passing medium boundaries.
+        let mut skip = skip;
+        let next = loop {
+            let hit = scene.first_hit(x, wn, f64::INFINITY, skip);
+            if inside && sigma_t > 0.0 {
+                let ell = sample_free_flight(sigma_t, rng.uniform()).unwrap_or(f64::INFINITY);
+                if hit.is_none_or(|h| ell < h.t) {
+                    x += wn * ell;
+                    break Some(Vertex::Medium);
+                }
+            }
+            let Some(h) = hit else { break None };
+            x += wn * h.t;
+            skip = Some(h.triangle);
+            if scene.is_boundary(h.triangle) {
+                inside = !inside;
+                continue;
+            }
+            break Some(Vertex::Surface(h.triangle));
+        };
+        match next {
+            None => break,
+            Some(Vertex::Medium) => {
+                m += 1;
+                if m > settings.orders.max {
+                    break;
+                }
+                throughput *= albedo_medium;
+            }
+            Some(v) => vertex = v,
+        }
+        if let Some(Vertex::Medium) = next {
+            vertex = Vertex::Medium;
+        }
+        w_c = wn;
+    }
+    l
+}

@@ -1,0 +1,515 @@
+//! Photon tracing from the lights and the photon primitives it builds: points, short
+//! beams, short–short planes and volumes — only those the chosen estimator needs.
+//!
+//! Notation of `DESIGN.md`: segment `i` leaves `x_i` along `w_i` with sampled free-flight
+//! length `ℓ_i` and actual length `t_i = min(ℓ_i, distance to the next surface)`; `Φ_i`
+//! is the weight at the start of segment `i`. A plane on segment `i` has edge `a =
+//! (w_i, t_i)` and edge `b = (w_{i+1}, ℓ_{i+1})` with the *unclamped* next length; where
+//! segment `i` ended on a surface the collision at its end is made virtually (a
+//! phase-sampled `w_{i+1}` and a fresh `ℓ_{i+1}`), so that every swept distance is
+//! covered with probability `Tr`. A volume adds edge `d = (w_{i+2}, ℓ_{i+2})` the same
+//! way. The kernels weight each replaced collision by `σ_s`, however the segment before
+//! it ended.
+
+use glam::DVec3;
+use photon_kernels::estimator::{Edge, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume};
+use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
+use photon_kernels::transmittance::sample_free_flight;
+use rayon::prelude::*;
+
+use crate::sampling::{Rng, cosine_hemisphere};
+use crate::scene::Scene;
+use crate::transport::sample_emission;
+
+/// Which primitives to build.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Needs {
+    /// Photon points at medium collisions.
+    pub points: bool,
+    /// Beams: on every medium segment, or only on those that do not start at a medium
+    /// collision (the light a plane cannot carry).
+    pub beams: Coverage,
+    /// Planes: on every segment, or only on those that do not start at a medium
+    /// collision (the light a volume cannot carry).
+    pub planes: Coverage,
+    /// Volumes on every segment.
+    pub volumes: bool,
+}
+
+/// On which segments a kind of primitive is built.
+///
+/// A plane on segment `i` carries the light whose last two medium vertices before the
+/// camera are consecutive, the first on segment `i`; a volume, the last three. Light
+/// whose camera vertex follows a surface (or the light) directly is what a beam on a
+/// segment leaving that surface carries, and planes cannot: so the plane estimators add
+/// beams on exactly those segments, and the volume estimators add planes there too.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Coverage {
+    /// Not at all.
+    #[default]
+    None,
+    /// Only on segments that start at a light or a surface, not at a medium collision.
+    FromSurfaces,
+    /// On every medium segment.
+    All,
+}
+
+impl Coverage {
+    fn wants(self, seg: &MediumSegment) -> bool {
+        match self {
+            Coverage::None => false,
+            Coverage::FromSurfaces => !seg.after_collision,
+            Coverage::All => true,
+        }
+    }
+}
+
+/// The range of medium-scattering orders to render, inclusive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Orders {
+    /// Lowest order.
+    pub min: u32,
+    /// Highest order.
+    pub max: u32,
+}
+
+impl Orders {
+    /// Every order.
+    pub const ALL: Orders = Orders {
+        min: 1,
+        max: u32::MAX,
+    };
+
+    /// Whether order `k` is wanted.
+    pub fn contains(&self, k: u32) -> bool {
+        (self.min..=self.max).contains(&k)
+    }
+}
+
+/// A photon primitive with its power (per channel; the kernel weight is 1) and
+/// scattering order.
+#[derive(Clone, Copy, Debug)]
+pub struct Stored<T> {
+    /// The kernel primitive, weight 1.
+    pub prim: T,
+    /// `Φ` per channel.
+    pub power: [f32; 3],
+    /// Medium-scattering order of the light it carries.
+    pub order: u8,
+    /// Whether its bounds touch scene geometry (else visibility is always 1).
+    pub needs_visibility: bool,
+}
+
+impl<T> Stored<T> {
+    /// The power as a vector.
+    pub fn power(&self) -> DVec3 {
+        DVec3::new(
+            self.power[0] as f64,
+            self.power[1] as f64,
+            self.power[2] as f64,
+        )
+    }
+}
+
+/// Everything one pass of photon tracing built.
+#[derive(Default)]
+pub struct PhotonMap {
+    /// Photon points.
+    pub points: Vec<Stored<PhotonPoint>>,
+    /// Photon beams (short).
+    pub beams: Vec<Stored<PhotonBeam>>,
+    /// Photon planes (short–short).
+    pub planes: Vec<Stored<PhotonPlane>>,
+    /// Photon volumes.
+    pub volumes: Vec<Stored<PhotonVolume>>,
+    /// Statistics.
+    pub stats: TraceStats,
+}
+
+/// Counts from photon tracing.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct TraceStats {
+    /// Photon paths traced.
+    pub paths: u64,
+    /// Medium segments.
+    pub segments: u64,
+    /// Planes that were degenerate and fell back to a beam from a point on edge `a`.
+    pub plane_fallbacks: u64,
+    /// Volumes that were degenerate and fell back to a plane from a point on edge `a`.
+    pub volume_fallbacks: u64,
+    /// Planes and volumes built.
+    pub planes_and_volumes: u64,
+    /// Of those, how many touch no geometry (their visibility is skipped).
+    pub visibility_free: u64,
+}
+
+/// The settings of photon tracing.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceSettings {
+    /// Paths to trace.
+    pub paths: u64,
+    /// Primitives to build.
+    pub needs: Needs,
+    /// Orders to keep.
+    pub orders: Orders,
+    /// Seed.
+    pub seed: u64,
+    /// Pass index (a separate random stream per pass).
+    pub pass: u64,
+    /// Path length limit (vertices).
+    pub max_depth: u32,
+}
+
+/// Traces `settings.paths` photon paths in parallel and builds the primitives.
+/// Deterministic for a given seed and pass, whatever the thread count: paths are
+/// traced in fixed chunks and concatenated in order.
+pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
+    const CHUNK: u64 = 256;
+    let chunks = settings.paths.div_ceil(CHUNK);
+    let parts: Vec<PhotonMap> = (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut map = PhotonMap::default();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(settings.paths) {
+                let mut rng = Rng::new(settings.seed, 1 + 2 * settings.pass, i);
+                match scene.medium.and_then(|m| m.hg()) {
+                    Some(hg) => {
+                        trace_path::<HenyeyGreenstein>(scene, hg, settings, &mut rng, &mut map)
+                    }
+                    None => trace_path::<Isotropic>(scene, Isotropic, settings, &mut rng, &mut map),
+                }
+            }
+            map
+        })
+        .collect();
+    let mut map = PhotonMap::default();
+    let scale = 1.0 / settings.paths.max(1) as f64;
+    for part in parts {
+        map.points.extend(part.points);
+        map.beams.extend(part.beams);
+        map.planes.extend(part.planes);
+        map.volumes.extend(part.volumes);
+        let s = &mut map.stats;
+        s.paths += part.stats.paths;
+        s.segments += part.stats.segments;
+        s.plane_fallbacks += part.stats.plane_fallbacks;
+        s.volume_fallbacks += part.stats.volume_fallbacks;
+        s.planes_and_volumes += part.stats.planes_and_volumes;
+        s.visibility_free += part.stats.visibility_free;
+    }
+    let rescale = |p: &mut [f32; 3]| p.iter_mut().for_each(|c| *c = (*c as f64 * scale) as f32);
+    map.points.iter_mut().for_each(|p| rescale(&mut p.power));
+    map.beams.iter_mut().for_each(|p| rescale(&mut p.power));
+    map.planes.iter_mut().for_each(|p| rescale(&mut p.power));
+    map.volumes.iter_mut().for_each(|p| rescale(&mut p.power));
+    map
+}
+
+fn to_f32(v: DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// One medium segment of the path.
+#[derive(Clone, Copy)]
+struct MediumSegment {
+    start: DVec3,
+    dir: DVec3,
+    /// Actual length `t_i`.
+    length: f64,
+    /// Weight `Φ_i` at the start.
+    power: DVec3,
+    /// Medium collisions before the segment (`m_i`).
+    prior: u32,
+    /// Whether the segment starts at a medium collision.
+    after_collision: bool,
+}
+
+/// A direction and unclamped free-flight length for a swept edge.
+#[derive(Clone, Copy)]
+struct Sweep {
+    dir: DVec3,
+    length: f64,
+}
+
+fn trace_path<P: Phase>(
+    scene: &Scene,
+    phase: P,
+    settings: &TraceSettings,
+    rng: &mut Rng,
+    map: &mut PhotonMap,
+) {
+    map.stats.paths += 1;
+    let Some(medium) = scene.medium else { return };
+    let sigma_t = medium.sigma_t().x;
+    let sigma_s = medium.sigma_s.x;
+    let (needs, orders) = (settings.needs, settings.orders);
+    let emission = sample_emission(scene, rng);
+    let (mut x, mut w, mut power) = (emission.origin, emission.dir, emission.power);
+    let mut skip = emission.triangle;
+    let mut inside = scene.in_medium(x);
+    let mut prior = 0u32;
+    let mut after_collision = false;
+    // The sweep sampled at the last collision: the real path's next segment, and the
+    // plane's edge b of the segment before.
+    let mut pending: Option<Sweep> = None;
+    // The segment whose volume waits for the sweep after its edge b.
+    let mut waiting: Option<(MediumSegment, Sweep)> = None;
+    let sweep = |from: DVec3, rng: &mut Rng| Sweep {
+        dir: phase.sample(from, rng.pair()).unwrap_or(from).normalize(),
+        length: sample_free_flight(sigma_t, rng.uniform()).unwrap_or(f64::INFINITY),
+    };
+
+    for depth in 0..settings.max_depth {
+        if prior >= orders.max {
+            break; // Nothing this path builds from here on is wanted.
+        }
+        let hit = if inside && sigma_t > 0.0 {
+            let ell = match pending.take() {
+                Some(s) => s.length,
+                None => sample_free_flight(sigma_t, rng.uniform()).unwrap_or(f64::INFINITY),
+            };
+            let hit = scene.first_hit(x, w, ell, skip);
+            let seg = MediumSegment {
+                start: x,
+                dir: w,
+                length: hit.map_or(ell, |h| h.t),
+                power,
+                prior,
+                after_collision,
+            };
+            after_collision = hit.is_none();
+            map.stats.segments += 1;
+            emit_beam(&seg, needs, orders, map);
+            // The sweep after this segment: real at a collision, virtual at a surface.
+            let next = sweep(w, rng);
+            emit_plane(scene, &seg, next, needs, orders, rng, map);
+            if let Some((older, b)) = waiting.take() {
+                emit_volume(scene, &older, b, next, needs, orders, rng, map);
+            }
+            if hit.is_some() {
+                let d = sweep(next.dir, rng);
+                emit_volume(scene, &seg, next, d, needs, orders, rng, map);
+            } else {
+                // A collision at the end of the segment.
+                let y = x + w * seg.length;
+                prior += 1;
+                if needs.points
+                    && orders.contains(prior)
+                    && let Some(p) = PhotonPoint::new(y, w, 1.0)
+                {
+                    map.points.push(Stored {
+                        prim: p,
+                        power: to_f32(power),
+                        order: prior as u8,
+                        needs_visibility: false,
+                    });
+                }
+                waiting = Some((seg, next));
+                pending = Some(next);
+                x = y;
+                w = next.dir;
+                skip = None;
+                power *= sigma_s / sigma_t;
+            }
+            hit
+        } else {
+            let hit = scene.first_hit(x, w, f64::INFINITY, skip);
+            if hit.is_none() {
+                break;
+            }
+            hit
+        };
+        if let Some(h) = hit {
+            x += w * h.t;
+            skip = Some(h.triangle);
+            if scene.is_boundary(h.triangle) {
+                inside = !inside;
+                continue;
+            }
+            if !bounce(scene, h.triangle, &mut w, &mut power, rng) {
+                break;
+            }
+        }
+        // Russian roulette after a few vertices, on the channel maximum.
+        if depth >= 3 {
+            let q = power.max_element().min(1.0);
+            if rng.uniform() >= q {
+                break;
+            }
+            power /= q;
+        }
+    }
+    if let Some((older, b)) = waiting.take() {
+        let d = sweep(b.dir, rng);
+        emit_volume(scene, &older, b, d, needs, orders, rng, map);
+    }
+}
+
+/// Diffuse bounce off triangle `tri`: cosine-sampled direction on the side the photon
+/// came from, weight times albedo. False if the albedo is zero.
+fn bounce(scene: &Scene, tri: u32, w: &mut DVec3, power: &mut DVec3, rng: &mut Rng) -> bool {
+    let t = &scene.triangles[tri as usize];
+    let albedo = scene.materials[t.material as usize].albedo;
+    if albedo == DVec3::ZERO {
+        return false;
+    }
+    let n = if t.normal.dot(*w) < 0.0 {
+        t.normal
+    } else {
+        -t.normal
+    };
+    *w = cosine_hemisphere(n, rng.pair());
+    *power *= albedo;
+    true
+}
+
+fn emit_beam(seg: &MediumSegment, needs: Needs, orders: Orders, map: &mut PhotonMap) {
+    let order = seg.prior + 1;
+    if needs.beams.wants(seg)
+        && orders.contains(order)
+        && let Some(b) = PhotonBeam::new(seg.start, Edge::short(seg.dir, seg.length), 1.0)
+    {
+        map.beams.push(Stored {
+            prim: b,
+            power: to_f32(seg.power),
+            order: order as u8,
+            needs_visibility: false,
+        });
+    }
+}
+
+fn emit_plane(
+    scene: &Scene,
+    seg: &MediumSegment,
+    b: Sweep,
+    needs: Needs,
+    orders: Orders,
+    rng: &mut Rng,
+    map: &mut PhotonMap,
+) {
+    let order = seg.prior + 2;
+    let usable = b.length.is_finite() && seg.length > 0.0;
+    if !(needs.planes.wants(seg) && orders.contains(order) && usable) {
+        return;
+    }
+    let sigma_s = scene.medium.map_or(0.0, |m| m.sigma_s.x);
+    match PhotonPlane::new(
+        seg.start,
+        Edge::short(seg.dir, seg.length),
+        Edge::short(b.dir, b.length),
+        1.0,
+    ) {
+        Some(plane) => {
+            let (lo, hi) = bounds(&[
+                seg.start,
+                seg.start + seg.dir * seg.length,
+                seg.start + b.dir * b.length,
+                seg.start + seg.dir * seg.length + b.dir * b.length,
+            ]);
+            let needs_visibility = scene.bvh.touches(lo, hi);
+            map.stats.planes_and_volumes += 1;
+            map.stats.visibility_free += u64::from(!needs_visibility);
+            map.planes.push(Stored {
+                prim: plane,
+                power: to_f32(seg.power),
+                order: order as u8,
+                needs_visibility,
+            });
+        }
+        None => {
+            // Degenerate (decided on directions alone): a beam along b from a uniform
+            // point of edge a carries the same light, weight σ_s t_a.
+            map.stats.plane_fallbacks += 1;
+            let u = rng.uniform() * seg.length;
+            if let Some(beam) =
+                PhotonBeam::new(seg.start + seg.dir * u, Edge::short(b.dir, b.length), 1.0)
+            {
+                let power = seg.power * (sigma_s * seg.length);
+                map.beams.push(Stored {
+                    prim: beam,
+                    power: to_f32(power),
+                    order: order as u8,
+                    needs_visibility: true,
+                });
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn emit_volume(
+    scene: &Scene,
+    seg: &MediumSegment,
+    b: Sweep,
+    d: Sweep,
+    needs: Needs,
+    orders: Orders,
+    rng: &mut Rng,
+    map: &mut PhotonMap,
+) {
+    let order = seg.prior + 3;
+    let usable = b.length.is_finite() && d.length.is_finite() && seg.length > 0.0;
+    if !(needs.volumes && orders.contains(order) && usable) {
+        return;
+    }
+    let sigma_s = scene.medium.map_or(0.0, |m| m.sigma_s.x);
+    let (ea, eb, ed) = (
+        Edge::short(seg.dir, seg.length),
+        Edge::short(b.dir, b.length),
+        Edge::short(d.dir, d.length),
+    );
+    match PhotonVolume::new(seg.start, ea, eb, ed, 1.0) {
+        Some(volume) => {
+            let (a, bv, dv) = (seg.dir * seg.length, b.dir * b.length, d.dir * d.length);
+            let corners: Vec<DVec3> = (0..8)
+                .map(|k| {
+                    seg.start
+                        + a * f64::from(k & 1)
+                        + bv * f64::from((k >> 1) & 1)
+                        + dv * f64::from((k >> 2) & 1)
+                })
+                .collect();
+            let (lo, hi) = bounds(&corners);
+            let needs_visibility = scene.bvh.touches(lo, hi);
+            map.stats.planes_and_volumes += 1;
+            map.stats.visibility_free += u64::from(!needs_visibility);
+            map.volumes.push(Stored {
+                prim: volume,
+                power: to_f32(seg.power),
+                order: order as u8,
+                needs_visibility,
+            });
+        }
+        None => {
+            map.stats.volume_fallbacks += 1;
+            let u = rng.uniform() * seg.length;
+            let origin = seg.start + seg.dir * u;
+            if let Some(plane) = PhotonPlane::new(origin, eb, ed, 1.0) {
+                let power = seg.power * (sigma_s * seg.length);
+                map.planes.push(Stored {
+                    prim: plane,
+                    power: to_f32(power),
+                    order: order as u8,
+                    needs_visibility: true,
+                });
+            }
+        }
+    }
+}
+
+/// The axis-aligned bounds of points.
+pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
+    points.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
+/// Bytes per stored primitive by kind (kernel primitive, power, order, flag): points,
+/// beams, planes, volumes.
+pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
+    std::mem::size_of::<Stored<PhotonPoint>>(),
+    std::mem::size_of::<Stored<PhotonBeam>>(),
+    std::mem::size_of::<Stored<PhotonPlane>>(),
+    std::mem::size_of::<Stored<PhotonVolume>>(),
+];

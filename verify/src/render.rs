@@ -1,0 +1,370 @@
+//! The render driver: passes until a time or pass budget, a progress bar, a primitive
+//! budget, interruption that keeps what is done, and the outputs (EXR, PNG, JSON).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::integrator::{Estimator, Pass, PassStats, Settings};
+use crate::output::Image;
+use crate::sampling::Rng;
+use crate::scene::Scene;
+
+/// How long to render.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Budget {
+    /// Whole passes until this many seconds have elapsed (at least one pass).
+    Seconds(f64),
+    /// Exactly this many passes.
+    Passes(u64),
+}
+
+/// Options beyond the estimator's settings.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderOptions {
+    /// The budget.
+    pub budget: Budget,
+    /// The most photon primitives one pass may build.
+    pub max_primitives: u64,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// The default primitive budget: about 10 GiB of primitives and BVH nodes at ~200 bytes
+/// each, well inside a 24 GiB machine.
+pub const DEFAULT_MAX_PRIMITIVES: u64 = 50_000_000;
+
+/// What a render produced.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// The mean over passes.
+    pub image: Image,
+    /// Per-pixel variance of the pass images divided by the pass count: the squared
+    /// standard error of each pixel of `image` (0 with one pass).
+    pub variance: Vec<DVec3>,
+    /// Summary for the JSON sidecar.
+    pub summary: Summary,
+}
+
+/// The JSON sidecar.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Estimator name.
+    pub estimator: &'static str,
+    /// Photon paths per pass.
+    pub photons_per_pass: u64,
+    /// Blur radius of the first and the last pass.
+    pub radius: [f64; 2],
+    /// Progressive `α`.
+    pub alpha: f64,
+    /// Control variate on.
+    pub control_variate: bool,
+    /// Orders rendered.
+    pub orders: [u32; 2],
+    /// Volume component only.
+    pub volume_only: bool,
+    /// Seed.
+    pub seed: u64,
+    /// The budget asked for.
+    pub budget: Budget,
+    /// Passes completed.
+    pub passes: u64,
+    /// Whether the render was interrupted (what is written is the completed passes).
+    pub interrupted: bool,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Threads used.
+    pub threads: usize,
+    /// Image size.
+    pub resolution: [u32; 2],
+    /// Summed counters over passes.
+    pub totals: PassStats,
+    /// Primitives by kind per pass (mean): points, beams, planes, volumes.
+    pub primitives_per_pass: [f64; 4],
+    /// Bytes per primitive by kind, as stored (with power and flags).
+    pub bytes_per_primitive: [usize; 4],
+    /// Fraction of planes (volumes) that were degenerate and fell back to a beam (plane).
+    pub fallback_fraction: f64,
+    /// Peak resident memory of the process, bytes (Linux `VmHWM`), if known.
+    pub peak_memory_bytes: Option<u64>,
+    /// Photon paths traced per second of tracing and building.
+    pub photon_paths_per_second: f64,
+    /// Camera-segment queries per second of rendering.
+    pub segment_queries_per_second: f64,
+}
+
+/// Renders `scene` with `settings` until the budget is spent or `stop` is raised.
+pub fn render(
+    scene: &Scene,
+    settings: &Settings,
+    options: &RenderOptions,
+    stop: &AtomicBool,
+) -> Result<Rendered, String> {
+    check_budget(scene, settings, options.max_primitives)?;
+    let cam = scene.camera;
+    let n = (cam.width * cam.height) as usize;
+    let mut sum = vec![DVec3::ZERO; n];
+    let mut sum_sq = vec![DVec3::ZERO; n];
+    let mut totals = PassStats::default();
+    let mut passes = 0u64;
+    let start = Instant::now();
+    let bar = progress(options);
+    let mut last_radius = settings.radius;
+    loop {
+        let done = match options.budget {
+            Budget::Passes(k) => passes >= k,
+            Budget::Seconds(s) => passes > 0 && start.elapsed().as_secs_f64() >= s,
+        };
+        if done || stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let pass = Pass::new(scene, settings, passes);
+        let total: u64 = pass.primitive_counts().iter().sum();
+        if total > options.max_primitives {
+            return Err(primitive_budget_message(total, options.max_primitives));
+        }
+        last_radius = pass.radius();
+        let Some((image, stats)) = pass.render(stop) else {
+            break;
+        };
+        for ((s, q), p) in sum.iter_mut().zip(sum_sq.iter_mut()).zip(&image) {
+            *s += *p;
+            *q += *p * *p;
+        }
+        accumulate(&mut totals, &stats);
+        passes += 1;
+        match options.budget {
+            Budget::Passes(k) => bar.set_position(passes * 100 / k.max(1)),
+            Budget::Seconds(s) => {
+                bar.set_position((start.elapsed().as_secs_f64() / s * 100.0).min(100.0) as u64)
+            }
+        }
+    }
+    bar.finish_and_clear();
+    if passes == 0 {
+        return Err("interrupted before the first pass completed: nothing to write".into());
+    }
+    let k = passes as f64;
+    let mean: Vec<DVec3> = sum.iter().map(|s| *s / k).collect();
+    let variance = if passes > 1 {
+        sum.iter()
+            .zip(&sum_sq)
+            .map(|(s, q)| ((*q - *s * *s / k) / (k - 1.0)).max(DVec3::ZERO) / k)
+            .collect()
+    } else {
+        vec![DVec3::ZERO; n]
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let planes_built = totals.trace.planes_and_volumes
+        + totals.trace.plane_fallbacks
+        + totals.trace.volume_fallbacks;
+    let summary = Summary {
+        scene: scene.name.clone(),
+        estimator: settings.estimator.name(),
+        photons_per_pass: if settings.estimator == Estimator::Pt {
+            0
+        } else {
+            settings.photons
+        },
+        radius: [settings.radius, last_radius],
+        alpha: settings.alpha,
+        control_variate: settings.control_variate,
+        orders: [settings.orders.min, settings.orders.max],
+        volume_only: settings.volume_only,
+        seed: settings.seed,
+        budget: options.budget,
+        passes,
+        interrupted: stop.load(Ordering::Relaxed),
+        seconds,
+        threads: rayon::current_num_threads(),
+        resolution: [cam.width, cam.height],
+        totals,
+        primitives_per_pass: totals.primitives.map(|c| c as f64 / k),
+        bytes_per_primitive: crate::photon::BYTES_PER_PRIMITIVE,
+        fallback_fraction: if planes_built > 0 {
+            (totals.trace.plane_fallbacks + totals.trace.volume_fallbacks) as f64
+                / planes_built as f64
+        } else {
+            0.0
+        },
+        peak_memory_bytes: peak_memory(),
+        photon_paths_per_second: if totals.build_seconds > 0.0 {
+            totals.trace.paths as f64 / totals.build_seconds
+        } else {
+            0.0
+        },
+        segment_queries_per_second: if totals.render_seconds > 0.0 {
+            totals.segments as f64 / totals.render_seconds
+        } else {
+            0.0
+        },
+    };
+    Ok(Rendered {
+        image: Image {
+            width: cam.width,
+            height: cam.height,
+            pixels: mean,
+        },
+        variance,
+        summary,
+    })
+}
+
+/// Refuses a render whose first pass would exceed the primitive budget, from a pilot of
+/// at most 1000 photon paths, before any large allocation.
+fn check_budget(scene: &Scene, settings: &Settings, max: u64) -> Result<(), String> {
+    if settings.estimator == Estimator::Pt || settings.photons == 0 {
+        return Ok(());
+    }
+    let pilot_paths = settings.photons.min(1000);
+    let pilot = Settings {
+        photons: pilot_paths,
+        ..*settings
+    };
+    let counts = Pass::new(scene, &pilot, u64::MAX).primitive_counts();
+    let per_path = counts.iter().sum::<u64>() as f64 / pilot_paths as f64;
+    let projected = (per_path * settings.photons as f64).ceil() as u64;
+    if projected > max {
+        Err(primitive_budget_message(projected, max))
+    } else {
+        Ok(())
+    }
+}
+
+fn primitive_budget_message(n: u64, max: u64) -> String {
+    format!(
+        "primitive budget exceeded: one pass would build about {n} photon primitives, more than --max-primitives {max}; \
+         lower --photons or raise --max-primitives (each primitive costs ~200 bytes with its BVH)"
+    )
+}
+
+fn accumulate(t: &mut PassStats, s: &PassStats) {
+    t.trace.paths += s.trace.paths;
+    t.trace.segments += s.trace.segments;
+    t.trace.plane_fallbacks += s.trace.plane_fallbacks;
+    t.trace.volume_fallbacks += s.trace.volume_fallbacks;
+    t.trace.planes_and_volumes += s.trace.planes_and_volumes;
+    t.trace.visibility_free += s.trace.visibility_free;
+    t.segments += s.segments;
+    t.evaluations += s.evaluations;
+    t.shadow_rays += s.shadow_rays;
+    t.shadow_rays_skipped += s.shadow_rays_skipped;
+    for (a, b) in t.primitives.iter_mut().zip(s.primitives) {
+        *a += b;
+    }
+    t.build_seconds += s.build_seconds;
+    t.render_seconds += s.render_seconds;
+}
+
+fn progress(options: &RenderOptions) -> indicatif::ProgressBar {
+    if options.quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(100);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {percent}%",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// Peak resident set size from `/proc/self/status` (`VmHWM`), in bytes.
+pub fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Writes `OUT.exr`, `OUT.png` and `OUT.json` for a render to `out` (its extension, if
+/// any, is replaced). Returns the three paths.
+pub fn write_outputs(rendered: &Rendered, out: &Path) -> Result<[PathBuf; 3], String> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let exr = out.with_extension("exr");
+    let png = out.with_extension("png");
+    let json = out.with_extension("json");
+    rendered.image.write_exr(&exr)?;
+    rendered.image.write_png(&png)?;
+    let text = serde_json::to_string_pretty(&rendered.summary).map_err(|e| e.to_string())?;
+    std::fs::write(&json, text + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", json.display()))?;
+    Ok([exr, png, json])
+}
+
+/// The radiance along one ray, with its standard error from independent passes.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProbeResult {
+    /// Mean radiance per channel.
+    pub radiance: [f64; 3],
+    /// Standard error per channel.
+    pub standard_error: [f64; 3],
+    /// Passes.
+    pub passes: u64,
+    /// Camera samples per pass.
+    pub samples_per_pass: u64,
+    /// Seconds.
+    pub seconds: f64,
+    /// Estimator.
+    pub estimator: &'static str,
+}
+
+/// Estimates the radiance arriving at `origin` along `−dir` (the ray `origin + t dir`),
+/// with `samples` camera samples per pass, until the budget is spent.
+pub fn probe(
+    scene: &Scene,
+    settings: &Settings,
+    origin: DVec3,
+    dir: DVec3,
+    budget: Budget,
+    samples: u64,
+    stop: &AtomicBool,
+) -> Result<ProbeResult, String> {
+    let dir = dir.try_normalize().ok_or("--dir must be non-zero")?;
+    let inside = scene.in_medium(origin);
+    let start = Instant::now();
+    let (mut sum, mut sum_sq, mut passes) = (DVec3::ZERO, DVec3::ZERO, 0u64);
+    loop {
+        let done = match budget {
+            Budget::Passes(k) => passes >= k,
+            Budget::Seconds(s) => passes >= 2 && start.elapsed().as_secs_f64() >= s,
+        };
+        if done || stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let pass = Pass::new(scene, settings, passes);
+        let mut acc = DVec3::ZERO;
+        for i in 0..samples {
+            let mut rng = Rng::new(settings.seed, 2 + 2 * passes, i);
+            acc += pass.radiance(origin, dir, inside, &mut rng);
+        }
+        let mean = acc / samples as f64;
+        sum += mean;
+        sum_sq += mean * mean;
+        passes += 1;
+    }
+    if passes < 2 {
+        return Err("a probe needs at least two passes for its standard error".into());
+    }
+    let k = passes as f64;
+    let mean = sum / k;
+    let var = ((sum_sq - sum * mean) / (k - 1.0)).max(DVec3::ZERO) / k;
+    Ok(ProbeResult {
+        radiance: mean.to_array(),
+        standard_error: [var.x.sqrt(), var.y.sqrt(), var.z.sqrt()],
+        passes,
+        samples_per_pass: samples,
+        seconds: start.elapsed().as_secs_f64(),
+        estimator: settings.estimator.name(),
+    })
+}

@@ -1,0 +1,228 @@
+//! Closest-hit and any-hit queries over the scene's triangles: an `obvhs` compressed
+//! wide BVH in f32 for culling, with boxes widened outward so that f32 rounding never
+//! culls a true hit, and the exact ray–triangle test in f64.
+
+use glam::{DVec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::{Boundable, BvhBuildParams};
+
+use super::Triangle;
+
+/// A ray–surface hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the (unit) ray direction.
+    pub t: f64,
+    /// The triangle's index.
+    pub triangle: u32,
+}
+
+/// An f32 box around f64 geometry, rounded outward.
+#[derive(Clone, Copy)]
+pub(crate) struct WideBox(pub Aabb);
+
+impl Boundable for WideBox {
+    fn aabb(&self) -> Aabb {
+        self.0
+    }
+}
+
+impl WideBox {
+    /// The f32 box containing `[lo, hi]` widened by `margin` on every side.
+    pub(crate) fn new(lo: DVec3, hi: DVec3, margin: f64) -> Self {
+        let down = |x: f64| ((x - margin) as f32).next_down();
+        let up = |x: f64| ((x + margin) as f32).next_up();
+        Self(Aabb::new(
+            Vec3A::new(down(lo.x), down(lo.y), down(lo.z)),
+            Vec3A::new(up(hi.x), up(hi.y), up(hi.z)),
+        ))
+    }
+}
+
+/// An f32 ray for culling; its parameter range is widened like the boxes.
+pub(crate) fn culling_ray(origin: DVec3, dir: DVec3, t_max: f64) -> Ray {
+    let tmax = if t_max.is_finite() {
+        (t_max as f32 * (1.0 + 1e-5)).next_up()
+    } else {
+        f32::INFINITY
+    };
+    Ray::new(origin.as_vec3a(), dir.as_vec3a(), 0.0, tmax)
+}
+
+/// Builds a binary BVH (for box queries) and the wide BVH made from it (for rays) over
+/// widened boxes.
+pub(crate) fn build_bvhs(boxes: &[WideBox], params: BvhBuildParams) -> (Bvh2, CwBvh) {
+    let indices = (0..boxes.len() as u32).collect();
+    let mut bvh2 = PlocBuilder::with_capacity(boxes.len()).build(
+        params.ploc_search_distance,
+        boxes,
+        indices,
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    let cwbvh = bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false);
+    (bvh2, cwbvh)
+}
+
+/// The accelerator. Empty scenes (an infinite medium) have no BVH and no hits.
+pub struct TriangleBvh {
+    bvh: Option<(Bvh2, CwBvh)>,
+    boxes: Vec<WideBox>,
+}
+
+/// Exact ray–triangle intersection in f64 (Möller & Trumbore 1997): the distance in
+/// `(t_min, t_max)`, edges inclusive.
+pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
+    let p = dir.cross(tri.e2);
+    let det = tri.e1.dot(p);
+    if det == 0.0 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = origin - tri.p0;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(tri.e1);
+    let v = dir.dot(q) * inv;
+    if !(v >= 0.0 && u + v <= 1.0) {
+        return None;
+    }
+    let t = tri.e2.dot(q) * inv;
+    (t > t_min && t < t_max).then_some(t)
+}
+
+impl TriangleBvh {
+    /// Builds the BVH; boxes are widened by `1e-6` of the scene's extent plus f32
+    /// rounding, far more than the f32 culling ray's own error inside the scene.
+    pub fn build(tris: &[Triangle]) -> Self {
+        if tris.is_empty() {
+            return Self {
+                bvh: None,
+                boxes: Vec::new(),
+            };
+        }
+        let extent = tris
+            .iter()
+            .flat_map(|t| [t.p0, t.p0 + t.e1, t.p0 + t.e2])
+            .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+        let margin = 1e-6 * extent.max(1e-30);
+        let boxes: Vec<WideBox> = tris
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (t.p0, t.p0 + t.e1, t.p0 + t.e2);
+                WideBox::new(a.min(b).min(c), a.max(b).max(c), margin)
+            })
+            .collect();
+        let bvh = build_bvhs(&boxes, BvhBuildParams::medium_build());
+        Self {
+            bvh: Some(bvh),
+            boxes,
+        }
+    }
+
+    /// The closest hit in `(0, t_max)` along the unit `dir`, skipping triangle `skip`
+    /// (the one the ray leaves).
+    pub fn closest(
+        &self,
+        tris: &[Triangle],
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        skip: Option<u32>,
+    ) -> Option<Hit> {
+        let (_, bvh) = self.bvh.as_ref()?;
+        let mut best: Option<Hit> = None;
+        let mut ray_hit = RayHit::none();
+        bvh.ray_traverse(culling_ray(origin, dir, t_max), &mut ray_hit, |_, id| {
+            let index = bvh.primitive_indices[id];
+            if Some(index) == skip {
+                return f32::INFINITY;
+            }
+            let limit = best.map_or(t_max, |b| b.t);
+            match intersect(&tris[index as usize], origin, dir, 0.0, limit) {
+                Some(t) => {
+                    best = Some(Hit { t, triangle: index });
+                    // Rounded up, so that the f32 traversal never culls a nearer exact hit.
+                    (t as f32 * (1.0 + 1e-5)).next_up()
+                }
+                None => f32::INFINITY,
+            }
+        });
+        best
+    }
+
+    /// Whether anything blocks the open segment `(0, dist)` along the unit `dir`,
+    /// ignoring triangles for which `passes(index)` is true (medium boundaries, and the
+    /// triangles the segment starts and ends on: a shadow ray must not be blocked by its
+    /// own endpoints).
+    pub fn occluded(
+        &self,
+        tris: &[Triangle],
+        origin: DVec3,
+        dir: DVec3,
+        dist: f64,
+        passes: impl Fn(u32) -> bool,
+    ) -> bool {
+        let Some((_, bvh)) = self.bvh.as_ref() else {
+            return false;
+        };
+        !bvh.ray_traverse_miss(culling_ray(origin, dir, dist), |_, id| {
+            let index = bvh.primitive_indices[id];
+            if passes(index) {
+                return f32::INFINITY;
+            }
+            match intersect(&tris[index as usize], origin, dir, 0.0, dist) {
+                Some(_) => 0.0,
+                None => f32::INFINITY,
+            }
+        })
+    }
+
+    /// Calls `f` for every triangle the ray crosses in `(0, t_max)`.
+    pub fn for_each_hit(
+        &self,
+        tris: &[Triangle],
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        mut f: impl FnMut(u32),
+    ) {
+        let Some((_, bvh)) = self.bvh.as_ref() else {
+            return;
+        };
+        bvh.ray_traverse_anyhit(culling_ray(origin, dir, t_max), |_, id| {
+            let index = bvh.primitive_indices[id];
+            if intersect(&tris[index as usize], origin, dir, 0.0, t_max).is_some() {
+                f(index);
+            }
+        });
+    }
+
+    /// Whether any triangle's box overlaps the box `[lo, hi]`: a photon primitive whose
+    /// bounds touch no geometry needs no visibility test.
+    pub fn touches(&self, lo: DVec3, hi: DVec3) -> bool {
+        let Some((bvh2, _)) = self.bvh.as_ref() else {
+            return false;
+        };
+        let query = WideBox::new(lo, hi, 0.0).0;
+        let mut touched = false;
+        bvh2.aabb_traverse(query, |bvh, node| {
+            let node = &bvh.nodes[node as usize];
+            let first = node.first_index as usize;
+            touched = bvh.primitive_indices[first..first + node.prim_count as usize]
+                .iter()
+                .any(|&i| self.boxes[i as usize].0.intersect_aabb(&query));
+            !touched // stop at the first touch
+        });
+        touched
+    }
+}

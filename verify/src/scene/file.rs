@@ -1,0 +1,249 @@
+//! The TOML scene format: what a file may say, and the checks that turn it into a
+//! [`Scene`](super::Scene) or into an error naming file, line and field.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+/// A scene file, as written.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// A name for reports.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The pinhole camera.
+    pub camera: CameraFile,
+    /// The homogeneous medium; a scene without one is a vacuum.
+    #[serde(default)]
+    pub medium: Option<MediumFile>,
+    /// Surfaces.
+    #[serde(default, rename = "shape")]
+    pub shapes: Vec<ShapeFile>,
+    /// Point and spot lights (area lights are shapes with `emission`).
+    #[serde(default, rename = "light")]
+    pub lights: Vec<LightFile>,
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    /// Eye position.
+    pub position: [f64; 3],
+    /// A point the camera looks at.
+    pub look_at: [f64; 3],
+    /// The up direction (need not be orthogonal to the view direction).
+    #[serde(default = "default_up")]
+    pub up: [f64; 3],
+    /// Vertical field of view in degrees.
+    pub fov: Spanned<f64>,
+    /// Width and height in pixels.
+    pub resolution: Spanned<[u32; 2]>,
+}
+
+fn default_up() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// A scalar or an RGB triple.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Spectrum {
+    /// The same value in every channel.
+    Grey(f64),
+    /// Red, green, blue.
+    Rgb([f64; 3]),
+}
+
+impl Spectrum {
+    /// As three channels.
+    pub fn rgb(self) -> [f64; 3] {
+        match self {
+            Spectrum::Grey(v) => [v; 3],
+            Spectrum::Rgb(c) => c,
+        }
+    }
+}
+
+/// `[medium]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MediumFile {
+    /// Scattering coefficient per unit length, scalar or RGB.
+    pub sigma_s: Spanned<Spectrum>,
+    /// Absorption coefficient per unit length, scalar or RGB.
+    pub sigma_a: Spanned<Spectrum>,
+    /// Henyey–Greenstein mean cosine; 0 (the default) is isotropic.
+    #[serde(default)]
+    pub g: Option<Spanned<f64>>,
+    /// The name of a closed shape that bounds the medium (index-matched); without it the
+    /// medium fills space.
+    #[serde(default)]
+    pub bounded_by: Option<Spanned<String>>,
+}
+
+/// `[[shape]]`: a surface with a diffuse material. (Unknown keys are refused by the
+/// flattened geometry, which sees every key this struct does not take.)
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct ShapeFile {
+    /// A name, for `bounded_by` and for messages.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The geometry.
+    #[serde(flatten)]
+    pub geometry: GeometryFile,
+    /// Diffuse reflectance per channel, in `[0, 1]`.
+    #[serde(default)]
+    pub albedo: Option<Spanned<[f64; 3]>>,
+    /// Emitted radiance (one-sided, along the geometric normal); non-zero makes the shape
+    /// an area light.
+    #[serde(default)]
+    pub emission: Option<Spanned<[f64; 3]>>,
+}
+
+/// The geometry of a shape, by `type`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum GeometryFile {
+    /// The parallelogram `origin + u edge_a + v edge_b`, normal along `edge_a × edge_b`.
+    Quad {
+        /// A corner.
+        origin: [f64; 3],
+        /// The first edge.
+        edge_a: [f64; 3],
+        /// The second edge.
+        edge_b: [f64; 3],
+    },
+    /// An axis-aligned box, normals outward.
+    Box {
+        /// The low corner.
+        min: [f64; 3],
+        /// The high corner.
+        max: [f64; 3],
+    },
+    /// A sphere, tessellated as a subdivided icosahedron, normals outward.
+    Sphere {
+        /// The centre.
+        centre: [f64; 3],
+        /// The radius.
+        radius: Spanned<f64>,
+        /// Subdivision levels (default 3: 1280 triangles).
+        #[serde(default)]
+        subdivisions: Option<u32>,
+    },
+    /// A Wavefront OBJ mesh, the path relative to the scene file.
+    Obj {
+        /// The mesh file.
+        path: Spanned<PathBuf>,
+    },
+}
+
+/// `[[light]]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum LightFile {
+    /// An isotropic point light.
+    Point {
+        /// Where.
+        position: [f64; 3],
+        /// Radiant intensity per channel (W/sr).
+        intensity: [f64; 3],
+    },
+    /// A spot light with a hard cone.
+    Spot {
+        /// Where.
+        position: [f64; 3],
+        /// The cone's axis.
+        direction: [f64; 3],
+        /// The cone's half-angle in degrees.
+        cone_angle: Spanned<f64>,
+        /// Radiant intensity inside the cone, per channel (W/sr).
+        intensity: [f64; 3],
+    },
+}
+
+/// A scene error that names where it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// The file (or `builtin:NAME`).
+    pub file: String,
+    /// 1-based line and column, where known.
+    pub position: Option<(usize, usize)>,
+    /// The offending field, where known.
+    pub field: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some((line, col)) = self.position {
+            write!(f, ":{line}:{col}")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, ": field `{field}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Where a byte offset lies, as 1-based line and column.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rfind('\n')
+        .map_or(before.len(), |i| before.len() - i - 1)
+        + 1;
+    (line, col)
+}
+
+/// Parses scene text; `file` names it in errors.
+pub fn parse(text: &str, file: &str) -> Result<SceneFile, SceneError> {
+    toml::from_str::<SceneFile>(text).map_err(|e| {
+        let position = e.span().map(|s| line_col(text, s.start));
+        // toml's message names the key path; keep only its first line (the rest repeats
+        // the source excerpt we summarise as line:column).
+        let message = e
+            .message()
+            .lines()
+            .next()
+            .unwrap_or("invalid scene")
+            .to_string();
+        SceneError {
+            file: file.to_string(),
+            position,
+            field: None,
+            message,
+        }
+    })
+}
+
+/// Error helper for a field with a span.
+pub fn field_error<T>(
+    text: &str,
+    file: &str,
+    field: &str,
+    spanned: &Spanned<T>,
+    message: impl Into<String>,
+) -> SceneError {
+    SceneError {
+        file: file.to_string(),
+        position: Some(line_col(text, spanned.span().start)),
+        field: Some(field.to_string()),
+        message: message.into(),
+    }
+}
+
+/// Resolves a mesh path relative to the directory of the scene file.
+pub fn resolve(scene_path: Option<&Path>, mesh: &Path) -> PathBuf {
+    match scene_path.and_then(Path::parent) {
+        Some(dir) if mesh.is_relative() => dir.join(mesh),
+        _ => mesh.to_path_buf(),
+    }
+}
