@@ -101,7 +101,7 @@ replay_tests!(
 // ------------------------------------------------------------------------------------
 
 /// `cylinder_chord` for a segment nearly parallel to the axis with a large
-/// radius-to-tilt ratio: found by `cylinder_chord` (fuzz/regressions/cylinder_chord/).
+/// radius-to-tilt ratio: found by the `cylinder_chord` target in a 30-second smoke run.
 ///
 /// The routine's half-length is `√(disc / a)`, `a = |w⊥|²`; with `r / |w⊥| > 1e154`
 /// the quotient overflows to +∞, the radial constraint vanishes and the chord becomes
@@ -123,6 +123,27 @@ fn cylinder_chord_nearly_axial_large_radius_fuzz_case() {
         },
     };
     checks::check_cylinder_chord(&case);
+}
+
+/// The minimised crash of the 10-minute `cylinder_chord` run
+/// (`fuzz/regressions/cylinder_chord/nearly-axial-disc-over-a-overflow`): a
+/// one-point segment at `(95, 95, 95)` tilted 9.3e-161 from the axis `x̂` through
+/// `(0.175, 0.827, 78)`, radius 95. By hand its radial distance is
+/// `√((95 − 0.827)² + (95 − 78)²) = 95.69 > 95`; observed: `Some([0, 0])`.
+#[test]
+fn cylinder_chord_nearly_axial_minimised_crash() {
+    checks::check_cylinder_chord(&CylinderCase {
+        origin: DVec3::new(0.17498779296875, 0.827392578125, 78.0),
+        w: DVec3::new(1.0, 0.0, 0.0),
+        length: 95.0,
+        r: 95.0,
+        seg: SegCase {
+            o: DVec3::new(95.0, 95.0, 95.0),
+            w: DVec3::new(1.0, 9.320520618356811e-161, 0.0),
+            s_min: 0.0,
+            s_max: 0.0,
+        },
+    });
 }
 
 /// The same bug at unit scale: axis `(1e-160, 0, 1)` (unit to the last bit), radius 1,
@@ -246,4 +267,102 @@ fn slab_nearly_antiparallel_edges_off_plane() {
         },
         r: 0.9999847412109375,
     });
+}
+
+/// A point 2.2e68 along a segment from a cylinder of radius 6.6e-96
+/// (`fuzz/regressions/cylinder_chord/check-bug-radius-scaling-overflow`, one of 10
+/// such crashes of the first 10-minute run): the predicate scaled the radial offset
+/// by `r` before squaring, which overflowed (1e164² = ∞) and called the sample
+/// outside. Corrected: `scaled_length` scales by the largest component.
+#[test]
+fn cylinder_tiny_radius_far_point() {
+    checks::check_cylinder_chord(&CylinderCase {
+        origin: DVec3::new(
+            0.1321258544921875,
+            0.1321258544921875,
+            4.722067288273029e-96,
+        ),
+        w: DVec3::new(0.0, -0.7071067811865475, 0.7071067811865475),
+        length: 3.7976520952315724e68,
+        r: 6.625948529278447e-96,
+        seg: SegCase {
+            o: DVec3::new(
+                0.1321258544921875,
+                -2.2219579024113607e68,
+                2.2219579024113607e68,
+            ),
+            w: DVec3::new(0.0, -1.0, 0.0),
+            s_min: 3.7976520952315724e68,
+            s_max: 6.617424284822678e95,
+        },
+    });
+}
+
+/// Lines 1e-162 apart (`fuzz/regressions/closest_approach/check-bug-length-underflow`):
+/// the check measured the difference of the closest points with `length()`, whose
+/// squares (1e-324) underflow, and found 0 instead of the routine's correct
+/// 1.08e-162. Corrected with `scaled_length`.
+#[test]
+fn approach_of_lines_1e162_apart() {
+    let v = 4.1806722779836574e-178;
+    checks::check_closest_approach(&checks::ApproachCase {
+        seg: SegCase {
+            o: DVec3::new(v, v, v),
+            w: DVec3::new(0.0, -0.7071067811865475, -0.7071067811865475),
+            s_min: v,
+            s_max: 8.361344555967315e-178,
+        },
+        x_b: DVec3::new(v, 8.848579959288165e-150, 0.0),
+        w_b: DVec3::new(
+            -1.2111661901468826e-13,
+            0.9999732324015141,
+            0.007316726075735021,
+        ),
+    });
+}
+
+// ------------------------------------------------------------------------------------
+// The checks can fail
+// ------------------------------------------------------------------------------------
+
+/// The ball check accepts the exact chord of a unit ball, `[4, 6]` for the segment
+/// `(−5, 0, 0) + s x̂`, `s ∈ [0, 10]` (by hand), and rejects chords that are wrong by
+/// far more than its bound: shifted by 1e-6, shortened at one end, missing, or spilling
+/// out of the segment.
+#[test]
+fn ball_check_rejects_wrong_chords() {
+    use photon_kernels::Chord;
+    let sc = SegCase {
+        o: DVec3::new(-5.0, 0.0, 0.0),
+        w: DVec3::X,
+        s_min: 0.0,
+        s_max: 10.0,
+    };
+    let case = checks::BallCase {
+        centre: DVec3::ZERO,
+        r: 1.0,
+        seg: sc,
+    };
+    let chord = |a: f64, b: f64| {
+        Some(Chord {
+            s_minus: a,
+            s_plus: b,
+        })
+    };
+    checks::judge_ball_chord(&case, &sc, chord(4.0, 6.0), &[]);
+    for wrong in [
+        chord(4.0 + 1e-6, 6.0 + 1e-6),
+        chord(4.0, 5.5),
+        None,
+        chord(-1.0, 6.0),
+    ] {
+        let rejected = std::panic::catch_unwind(|| {
+            checks::judge_ball_chord(&case, &sc, wrong, &[]);
+        })
+        .is_err();
+        assert!(
+            rejected,
+            "the ball check accepted the wrong chord {wrong:?}"
+        );
+    }
 }

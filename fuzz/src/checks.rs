@@ -1274,12 +1274,23 @@ impl BallInput {
     }
 }
 
+/// `|v|`, scaled by its largest component so the squares neither underflow nor
+/// overflow. (Scaling by the radius instead overflowed for a point 1e136 from a
+/// cylinder of radius 1e-96, a check bug the fuzzer found.)
+fn scaled_length(v: DVec3) -> f64 {
+    let m = v.abs().max_element();
+    if m > 0.0 && m.is_finite() {
+        (v / m).length() * m
+    } else {
+        v.length()
+    }
+}
+
 /// The independent ball predicate: `|x − c| ≤ r`, with error bound
 /// `K ε (|o − c| + |s| + r)` (the distance of a point of that size, and the routine's
 /// endpoint error: see the derivation at [`cylinder_member`]).
 fn ball_member(q: DVec3, w: DVec3, r: f64, s: f64) -> Member {
-    // Scaled by r, so the squares neither underflow nor overflow.
-    let d = ((q + w * s) / r).length() * r;
+    let d = scaled_length(q + w * s);
     classify(&[Constraint {
         value: d,
         lo: f64::NEG_INFINITY,
@@ -1290,7 +1301,17 @@ fn ball_member(q: DVec3, w: DVec3, r: f64, s: f64) -> Member {
 
 fn check_ball_one(case: &BallCase, sc: &SegCase, extra: &[f64]) -> Option<Option<Chord>> {
     let seg = sc.segment()?;
-    let chord = ball_chord(&seg, case.centre, case.r);
+    judge_ball_chord(case, sc, ball_chord(&seg, case.centre, case.r), extra)
+}
+
+/// The ball check applied to a given `chord` (the routine's, or a deliberately wrong
+/// one: `tests/fuzz_replay.rs` shows the check rejects those).
+pub fn judge_ball_chord(
+    case: &BallCase,
+    sc: &SegCase,
+    chord: Option<Chord>,
+    extra: &[f64],
+) -> Option<Option<Chord>> {
     if !(case.centre.is_finite() && case.r > 0.0 && case.r.is_finite()) {
         assert!(
             chord.is_none(),
@@ -1408,7 +1429,7 @@ impl CylinderInput {
 fn cylinder_member(c: &CylinderCase, q: DVec3, w_c: DVec3, s: f64) -> Member {
     let x = q + w_c * s;
     let t = x.dot(c.w);
-    let radial = ((x - c.w * t) / c.r).length() * c.r;
+    let radial = scaled_length(x - c.w * t);
     let xs = x_scale(q, s);
     classify(&[
         Constraint {
@@ -1604,7 +1625,7 @@ fn check_approach_one(case: &ApproachCase, sc: &SegCase) -> Option<(geometry::Ap
     assert!(
         close(diff.dot(sc.w), 0.0, tol)
             && close(diff.dot(case.w_b), 0.0, tol)
-            && close(diff.length(), a.distance, tol),
+            && close(scaled_length(diff), a.distance, tol),
         "closest_approach {a:?}: difference {} not orthogonal to both lines or not of length distance (bound {tol:e})\n{case:?}",
         lit(diff)
     );
@@ -1698,8 +1719,10 @@ fn check_point_one(case: &PointDistCase, sc: &SegCase) -> Option<(f64, f64, f64)
     if !judge {
         return None;
     }
-    let tol = FUZZ_COORD_ULPS * EPS * x_scale(q, s);
-    let at = |t: f64| (q - sc.w * t).length();
+    // The routine forms the distance with `length()`, whose squares underflow below
+    // ~1e-154: distances below the minimum magnitude are not judged (absolute floor).
+    let tol = FUZZ_COORD_ULPS * EPS * x_scale(q, s) + FUZZ_MIN_MAGNITUDE;
+    let at = |t: f64| scaled_length(q - sc.w * t);
     assert!(
         close(d, at(s), tol),
         "point_segment_distance: distance {d:?} is not |x − y(s)| = {:?}\n{case:?}",
@@ -1708,7 +1731,7 @@ fn check_point_one(case: &PointDistCase, sc: &SegCase) -> Option<(f64, f64, f64)
     // Brute force: no sample of the segment is nearer than the answer.
     for i in 0..=32 {
         let t = (sc.s_min + (sc.s_max - sc.s_min) * f64::from(i) / 32.0).clamp(sc.s_min, sc.s_max);
-        let tol_t = FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + t.abs());
+        let tol_t = FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + t.abs()) + FUZZ_MIN_MAGNITUDE;
         assert!(
             !(d > at(t) + tol_t),
             "point_segment_distance {d:?} at s = {s:?} exceeds the distance {:?} at s = {t:?}\n{case:?}",
