@@ -117,7 +117,7 @@ impl Segment {
     /// Clips the segment's range with the constraints `lo ≤ c(σ) ≤ hi` on coordinates
     /// affine in the local parameter `σ = s − s_ref`, returning the chord where they all
     /// hold, in `σ` and in `s`.
-    #[inline]
+    #[inline(always)]
     fn clip(&self, s_ref: f64, constraints: &[(Affine, f64, f64)]) -> Option<LocalChord> {
         let (mut lo_s, mut hi_s) = (self.s_min - s_ref, self.s_max - s_ref);
         // Whether each end is still the segment's own (then it is s_min or s_max exactly).
@@ -154,7 +154,7 @@ impl Segment {
     /// the perpendicular from `centre` to the segment's line, and the offset
     /// `y(s_ref) − centre`. Chords are computed in `σ = s − s_ref`, so their length
     /// does not lose `ε · s` to the difference of two large parameters.
-    #[inline]
+    #[inline(always)]
     fn local_frame(&self, centre: DVec3) -> (f64, DVec3) {
         let q = self.origin - centre;
         let s_ref = -q.dot(self.dir);
@@ -259,11 +259,12 @@ impl Affine {
     }
 }
 
-/// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: unit
-/// normal `n̂ = (a × b)/|a × b|` and `1/|a × b|`. The dual vectors that read `α`, `β` off
-/// a point, `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|`, are formed per query (two cross
-/// products, cheaper than the memory they would take): the struct is 104 bytes, so a
-/// photon plane fits in 128.
+/// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: the
+/// centre `c = p + (a + b)/2`, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
+/// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the
+/// area. The edges are not stored: `a = |a × b| (dual_b × n̂)` and
+/// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
+/// them. 104 bytes, so a photon plane fits in 128.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -277,11 +278,11 @@ impl Affine {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Parallelogram {
-    origin: DVec3,
-    edge_a: DVec3,
-    edge_b: DVec3,
+    centre: DVec3,
     normal: DVec3,
-    inv_area: f64,
+    dual_a: DVec3,
+    dual_b: DVec3,
+    area: f64,
 }
 
 /// Where a segment crosses a parallelogram: parameter `s` and plane coordinates.
@@ -334,45 +335,52 @@ impl Parallelogram {
             return None;
         }
         let inv_area = 1.0 / area;
+        let normal = cross * inv_area;
         let plane = Self {
-            origin,
-            edge_a,
-            edge_b,
-            normal: cross * inv_area,
-            inv_area,
+            centre: origin + (edge_a + edge_b) * 0.5,
+            normal,
+            dual_a: edge_b.cross(normal) * inv_area,
+            dual_b: normal.cross(edge_a) * inv_area,
+            area,
         };
-        let (da, db) = plane.duals();
-        (inv_area.is_finite() && da.is_finite() && db.is_finite()).then_some(plane)
+        let finite = inv_area.is_finite() && plane.dual_a.is_finite() && plane.dual_b.is_finite();
+        (finite && plane.centre.is_finite()).then_some(plane)
     }
 
-    /// The dual vectors `(b × n̂, n̂ × a) / |a × b|`: `α = (x − p)·dual_a`, and so for `β`.
-    #[inline]
-    fn duals(&self) -> (DVec3, DVec3) {
-        (
-            self.edge_b.cross(self.normal) * self.inv_area,
-            self.normal.cross(self.edge_a) * self.inv_area,
-        )
-    }
-
-    /// The corner `p`.
+    /// The corner `p` (rebuilt from the centre and the edges, to a few ulp).
     #[inline]
     #[must_use]
     pub fn origin(&self) -> DVec3 {
-        self.origin
+        self.centre - (self.edge_a() + self.edge_b()) * 0.5
     }
 
-    /// The edge vector `a`.
+    /// The centre `p + (a + b)/2`.
+    #[inline]
+    #[must_use]
+    pub fn centre(&self) -> DVec3 {
+        self.centre
+    }
+
+    /// The edge vector `a = |a × b| (dual_b × n̂)` (rebuilt, to a few ulp).
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> DVec3 {
-        self.edge_a
+        self.dual_b.cross(self.normal) * self.area
     }
 
-    /// The edge vector `b`.
+    /// The edge vector `b = |a × b| (n̂ × dual_a)` (rebuilt, to a few ulp).
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> DVec3 {
-        self.edge_b
+        self.normal.cross(self.dual_a) * self.area
+    }
+
+    /// `(|a|², |b|²) / |a × b|²`: the squared lengths of the dual vectors `dual_b` and
+    /// `dual_a`, from which edge lengths follow without rebuilding the edges.
+    #[inline]
+    #[must_use]
+    pub fn dual_lengths_squared(&self) -> (f64, f64) {
+        (self.dual_b.length_squared(), self.dual_a.length_squared())
     }
 
     /// The unit normal `n̂`, along `a × b`.
@@ -382,27 +390,48 @@ impl Parallelogram {
         self.normal
     }
 
-    /// The area `|a × b|` (to an ulp: the frame stores its reciprocal).
+    /// The area `|a × b|`.
     #[inline]
     #[must_use]
     pub fn area(&self) -> f64 {
-        1.0 / self.inv_area
+        self.area
     }
 
     /// `1 / |a × b|`.
     #[inline]
     #[must_use]
     pub fn inv_area(&self) -> f64 {
-        self.inv_area
+        1.0 / self.area
     }
 
     /// The plane coordinates `(α, β, h)` of a point: `x = p + α a + β b + h n̂`.
     #[inline]
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
-        let q = x - self.origin;
-        let (da, db) = self.duals();
-        (q.dot(da), q.dot(db), q.dot(self.normal))
+        let q = x - self.centre;
+        (
+            0.5 + q.dot(self.dual_a),
+            0.5 + q.dot(self.dual_b),
+            q.dot(self.normal),
+        )
+    }
+
+    /// `α` and `β` along `seg` in the local parameter about `s_ref`, from the offset
+    /// `h = y(s_ref) − c`.
+    #[inline(always)]
+    fn local_coordinates(&self, seg: &Segment, h: DVec3) -> (Affine, Affine) {
+        let alpha = Affine::along(seg, h, self.dual_a);
+        let beta = Affine::along(seg, h, self.dual_b);
+        (
+            Affine {
+                at0: 0.5 + alpha.at0,
+                ..alpha
+            },
+            Affine {
+                at0: 0.5 + beta.at0,
+                ..beta
+            },
+        )
     }
 
     /// The crossing of `seg` with the parallelogram.
@@ -418,9 +447,7 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn hit(&self, seg: &Segment) -> Option<PlaneHit> {
-        let half_diagonal = (self.edge_a + self.edge_b) * 0.5;
-        let (s_ref, h) = seg.local_frame(self.origin + half_diagonal);
-        let h = h + half_diagonal; // the offset from the corner p
+        let (s_ref, h) = seg.local_frame(self.centre);
         let rate = seg.dir.dot(self.normal);
         let sigma = -h.dot(self.normal) / rate;
         let s = s_ref + sigma;
@@ -428,9 +455,8 @@ impl Parallelogram {
         if !(s >= seg.s_min && s <= seg.s_max) {
             return None;
         }
-        let (da, db) = self.duals();
-        let alpha = Affine::along(seg, h, da).at(sigma);
-        let beta = Affine::along(seg, h, db).at(sigma);
+        let (alpha, beta) = self.local_coordinates(seg, h);
+        let (alpha, beta) = (alpha.at(sigma), beta.at(sigma));
         ((0.0..=1.0).contains(&alpha) && (0.0..=1.0).contains(&beta)).then_some(PlaneHit {
             s,
             alpha,
@@ -447,19 +473,15 @@ impl Parallelogram {
     /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a
     /// face gives all of its range or nothing. The chord length of a grazing ray is
     /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad.
-    #[inline]
+    #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
         if !(r > 0.0 && r.is_finite()) {
             return None;
         }
-        let half_diagonal = (self.edge_a + self.edge_b) * 0.5;
-        let (s_ref, h) = seg.local_frame(self.origin + half_diagonal);
-        let h = h + half_diagonal; // the offset from the corner p
+        let (s_ref, h) = seg.local_frame(self.centre);
         let height = Affine::along(seg, h, self.normal);
-        let (da, db) = self.duals();
-        let alpha = Affine::along(seg, h, da);
-        let beta = Affine::along(seg, h, db);
+        let (alpha, beta) = self.local_coordinates(seg, h);
         let local = seg.clip(
             s_ref,
             &[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
@@ -578,38 +600,106 @@ impl Parallelepiped {
 
     /// The chord of `seg` through the parallelepiped.
     ///
+    /// The coordinates along the segment are read off where it crosses a face plane,
+    /// not at a point inside the box: the plane `c_i = v` of the pair `i` that it meets
+    /// most steeply (`n_i = e_j × e_k`, `(i, j, k)` cyclic; `v` on its entry side). There
+    /// `c_i = v` exactly, and the other two are that face's own plane coordinates,
+    /// `c_j = −[q, w_c, e_k] / (w_c·n_i)` and `c_k = [q, w_c, e_j] / (w_c·n_i)` with
+    /// `q = y − p − v e_i` for a point `y` of the line (the triple products do not
+    /// depend on which); the rates are `(w_c·n_m)/det`.
+    ///
     /// # Numerics
     ///
     /// `None` for an empty chord. A ray parallel to a pair of faces gives all of its
     /// range or nothing.
+    ///
+    /// For a nearly flat box the dual vectors `n_m/det` are long, and a coordinate
+    /// computed from a point's offset, `(y − p)·n_m/det`, is uncertain by
+    /// `ε |y − p| |n_m| / |det|` (a rounding of the offset moves the point across the
+    /// thin box), independently for each `m`; the difference of two face crossings, the
+    /// chord length, would lose as much relative to itself. A face's plane coordinates
+    /// have no such amplification, and the only error left in common, that of the
+    /// plane crossing's parameter, shifts every coordinate's line along the segment
+    /// alike. So each difference of two crossings is `det` times a quantity
+    /// accurate to a few ulp; the chord length carries the same rounding of `det` as
+    /// [`volume`](Self::volume), and `length / volume` (what an estimator divides)
+    /// stays accurate however flat the box.
     #[inline]
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
         let [a, b, d] = self.edges;
-        let (s_ref, h) = seg.local_frame(self.origin + (a + b + d) * 0.5);
-        // Coordinates from the offset to the corner p, in σ.
-        let h = h + (a + b + d) * 0.5;
-        let duals = self.duals();
-        let clip = |s_ref: f64, h: DVec3| {
-            let coords = duals.map(|g| Affine::along(seg, h, g));
-            let [ca, cb, cd] = coords;
-            Some((
-                seg.clip(s_ref, &[(ca, 0.0, 1.0), (cb, 0.0, 1.0), (cd, 0.0, 1.0)])?,
-                coords,
-            ))
-        };
-        let (first, _) = clip(s_ref, h)?;
-        // Once more about the chord's middle, which is inside the box: the coordinates
-        // there are O(1), so a nearly flat box's large dual vectors no longer multiply
-        // a large offset, and each face's crossing is as accurate as the geometry allows.
-        let mid = 0.5 * (first.span.s_minus + first.span.s_plus);
-        let (local, local_coords) = clip(s_ref + mid, h + seg.dir * mid)
-            .unwrap_or((first, duals.map(|g| Affine::along(seg, h, g))));
+        let half = (a + b + d) * 0.5;
+        let (s_ref, h) = seg.local_frame(self.origin + half);
+        // The offset from the corner p, in σ = s − s_ref.
+        let h = h + half;
+        let normals = [b.cross(d), d.cross(a), a.cross(b)];
+        let rates = normals.map(|n| seg.dir.dot(n));
+        let (local_coords, sigma) = self
+            .face_coordinates(h, seg.dir, &normals, &rates)
+            .unwrap_or_else(|| {
+                (
+                    normals.map(|n| Affine::along(seg, h, n * self.inv_det)),
+                    0.0,
+                )
+            });
+        let [ca, cb, cd] = local_coords;
+        let local = seg.clip(
+            s_ref + sigma,
+            &[(ca, 0.0, 1.0), (cb, 0.0, 1.0), (cd, 0.0, 1.0)],
+        )?;
         Some(BoxChord {
             chord: local.global,
             coords: local_coords.map(|c| c.to_global(local.s_ref)),
             local,
             local_coords,
+        })
+    }
+
+    /// The coordinates along the segment (direction `w`, offset `h` from the corner `p`
+    /// at σ = 0) as functions of `σ − σ_i`, where `σ_i` is its crossing of the
+    /// entry-side plane of the pair it meets most steeply; and `σ_i`. `None` where they
+    /// are not finite (a segment parallel to every face, to f64 range).
+    #[inline(always)]
+    fn face_coordinates(
+        &self,
+        h: DVec3,
+        w: DVec3,
+        normals: &[DVec3; 3],
+        rates: &[f64; 3],
+    ) -> Option<([Affine; 3], f64)> {
+        // |cos| of the angle to each face normal, to a factor √3 (max-norm of n_m).
+        let cos = [0, 1, 2].map(|m| rates[m].abs() / normals[m].abs().max_element());
+        let i = if cos[1] > cos[0] {
+            if cos[2] > cos[1] { 2 } else { 1 }
+        } else if cos[2] > cos[0] {
+            2
+        } else {
+            0
+        };
+        let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+        // Entering through c_i = 0 (the plane through p) if c_i grows along the segment,
+        // else through c_i = 1 (through p + e_i).
+        let grows = rates[i] * self.inv_det >= 0.0;
+        let (v, q) = if grows {
+            (0.0, h)
+        } else {
+            (1.0, h - self.edges[i])
+        };
+        let inv = 1.0 / rates[i];
+        let sigma = -q.dot(normals[i]) * inv;
+        let m = q.cross(w);
+        let mut at0 = [v; 3];
+        at0[j] = -m.dot(self.edges[k]) * inv;
+        at0[k] = m.dot(self.edges[j]) * inv;
+        let finite = sigma.is_finite() && at0.iter().all(|c| c.is_finite());
+        finite.then(|| {
+            (
+                [0, 1, 2].map(|m| Affine {
+                    at0: at0[m],
+                    rate: rates[m] * self.inv_det,
+                }),
+                sigma,
+            )
         })
     }
 }

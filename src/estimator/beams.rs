@@ -7,7 +7,6 @@ use crate::geometry::{Segment, closest_approach};
 use crate::kernel::Kernel;
 use crate::math;
 use crate::phase::Phase;
-use crate::transmittance::transmittance;
 
 /// A photon beam: the segment `x_b + t w_b`, `t ∈ [0, length]`, that replaces the
 /// collision along one photon path segment, with the weight `Φ` before it.
@@ -83,9 +82,9 @@ pub fn bb1d<P: Phase>(
         return None;
     }
     let k = kernel.k1(a.distance, r)?;
-    let camera = transmittance(medium.sigma_t(), a.s)?;
-    let along = math::exp(-beam.edge.decay * a.t);
+    // Camera transmittance and the beam's own throughput in one exponential.
+    let throughput = math::exp(-(medium.sigma_t() * a.s + beam.edge.decay * a.t));
     let phase = medium.camera_phase(beam.edge.dir, seg.dir())?;
-    let value = k * medium.sigma_s() * phase * camera * along * beam.weight / a.sin_theta;
+    let value = k * medium.sigma_s() * phase * throughput * beam.weight / a.sin_theta;
     Contribution::finite(value, at_point(a.s), a.sin_theta, 0)
 }

@@ -81,12 +81,13 @@ impl PhotonPlane {
         self.weight
     }
 
-    /// The Q-B1D Jacobian `|w_a × w_b| = |a × b| / (|a| |b|)`.
+    /// The Q-B1D Jacobian `|w_a × w_b| = |a × b| / (|a| |b|)`, from the frame's dual
+    /// vectors: `|a| |b| = |a × b|² |dual_a| |dual_b|`.
     #[inline]
     #[must_use]
     pub fn area_jacobian(&self) -> f64 {
-        let (a, b) = (self.frame.edge_a(), self.frame.edge_b());
-        1.0 / (self.frame.inv_area() * math::sqrt(a.length_squared() * b.length_squared()))
+        let (la2, lb2) = self.frame.dual_lengths_squared();
+        1.0 / (self.frame.area() * math::sqrt(la2 * lb2))
     }
 
     /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.
@@ -96,18 +97,21 @@ impl PhotonPlane {
         self.area_jacobian() * w_c.dot(self.frame.normal()).abs()
     }
 
+    /// The unit direction `w_b` of the second edge.
+    #[inline]
+    fn dir_b(&self) -> DVec3 {
+        self.frame.edge_b().normalize()
+    }
+
     /// The visibility query for the plane point `(α, β)`: from its point on edge `a`
     /// along `w_b` for `β t_b`.
     #[inline]
     fn shadow_ray(&self, alpha: f64, beta: f64) -> (DVec3, DVec3, f64) {
         let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
-        let b = self.frame.edge_b();
+        let (a, b) = (self.frame.edge_a(), self.frame.edge_b());
         let len_b = b.length();
-        (
-            self.frame.origin() + self.frame.edge_a() * alpha,
-            b / len_b,
-            beta * len_b,
-        )
+        let on_a = self.frame.centre() + a * (alpha - 0.5) - b * 0.5;
+        (on_a, b / len_b, beta * len_b)
     }
 
     /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β`; 0 with no
@@ -118,7 +122,9 @@ impl PhotonPlane {
         if k_a == 0.0 && k_b == 0.0 {
             return 0.0;
         }
-        k_a * self.frame.edge_a().length() * alpha + k_b * self.frame.edge_b().length() * beta
+        let (la2, lb2) = self.frame.dual_lengths_squared();
+        let area = self.frame.area();
+        k_a * area * math::sqrt(la2) * alpha + k_b * area * math::sqrt(lb2) * beta
     }
 }
 
@@ -148,7 +154,7 @@ pub fn qb0d<P: Phase>(
         return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
     }
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.frame.edge_b().normalize(), seg.dir())?;
+    let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
     let throughput =
         math::exp(-(medium.sigma_t() * hit.s + plane.edge_exponent(hit.alpha, hit.beta)));
     let value = sigma_s * sigma_s * phase * throughput * plane.weight / jacobian;
@@ -198,7 +204,7 @@ pub fn qb1d<P: Phase>(
         sampling,
     )?;
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.frame.edge_b().normalize(), seg.dir())?;
+    let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
     let jacobian = plane.area_jacobian();
     let value = sigma_s * sigma_s * phase * plane.weight * integral.value / (2.0 * r * jacobian);
     Contribution::finite(value, slab.chord, jacobian, integral.shadow_rays)
