@@ -760,7 +760,8 @@ pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalCho
 ///
 /// The radial quadratic is solved around its vertex `s_c`, with the discriminant from
 /// the perpendicular offset at `s_c`, as in [`ball_chord`]. A segment parallel to the
-/// axis (`w_c × w` exactly zero) is inside for all of its range or not at all; the caps
+/// axis to within `DEGENERACY_THRESHOLD` rad is inside for all of its range or not at
+/// all (by its radial distance near the cylinder's middle); the caps
 /// are tested like any slab. `None` for an empty chord, non-finite input, a non-unit
 /// `w` (beyond `1e-9`), `r` not positive or a negative `length`.
 #[inline]
@@ -789,8 +790,10 @@ pub fn cylinder_chord(
     let q_perp = h - w * axial.at0;
     let w_perp = seg.dir - w * axial.rate;
     let a = w_perp.length_squared();
-    if !(a > 0.0) {
-        // Parallel to the axis: the radial distance is constant.
+    if !(a > DEGENERACY_THRESHOLD * DEGENERACY_THRESHOLD) {
+        // Parallel to the axis to within 1e-12 rad: the radial distance is taken as
+        // constant (it changes by less than 1e-12 of the segment's length), which also
+        // keeps a subnormal `a` out of the quadratic.
         return if q_perp.length_squared() <= r * r {
             seg.clip(s_ref, &[(axial, 0.0, length)]).map(|c| c.global)
         } else {
