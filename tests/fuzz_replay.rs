@@ -321,6 +321,44 @@ fn approach_of_lines_1e162_apart() {
     });
 }
 
+/// Exactly parallel lines whose beam direction is unit only to 6.4e-12
+/// (`fuzz/regressions/closest_approach/check-bug-half-angle-nonunit`): the routine
+/// rightly refuses (`w_c × w_b = 0`), but the check's half-angle sine
+/// `|w_c − w_b| |w_c + w_b| / 2`, an identity for unit vectors only, gave 6.4e-12 and
+/// demanded an answer. Corrected: normalise before the half-angle route.
+#[test]
+fn approach_parallel_lines_non_unit_direction() {
+    checks::check_closest_approach(&checks::ApproachCase {
+        seg: SegCase {
+            o: DVec3::new(0.0, 96.0, 96.0),
+            w: DVec3::new(-1.0, -0.0, -0.0),
+            s_min: 2047550.8221239664,
+            s_max: 2.4672000000000002e36,
+        },
+        x_b: DVec3::new(96.0, 96.0, 96.0),
+        w_b: DVec3::new(-0.999999999993614, 0.0, 0.0),
+    });
+}
+
+/// A segment direction unit only to 1.1e-13 (accepted: `Segment::new` allows 1e-9)
+/// (`fuzz/regressions/point_segment_distance/check-bug-nonunit-direction`): the
+/// routine's `s = q·w` is then off the true foot `q·w/|w|²` by 2.3e-13 relative, and
+/// the check's optimality test, which had no term for it, failed by 6× its bound.
+/// Corrected: bounds carry `|w·w − 1| (|q| + |s|)` (`SegCase::unit_err`).
+#[test]
+fn point_distance_non_unit_direction() {
+    let big = 2.4766840631462445e39;
+    checks::check_point_segment_distance(&checks::PointDistCase {
+        seg: SegCase {
+            o: DVec3::new(0.0, 0.0, -3.4303270131565103e25),
+            w: DVec3::new(0.0, 0.0, 1.0000000000001137),
+            s_min: big,
+            s_max: 4.953368126292489e39,
+        },
+        x: DVec3::new(big, big, big),
+    });
+}
+
 // ------------------------------------------------------------------------------------
 // The checks can fail
 // ------------------------------------------------------------------------------------

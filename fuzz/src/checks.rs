@@ -314,6 +314,15 @@ impl SegCase {
         seg
     }
 
+    /// `|w·w − 1|`: `Segment::new` accepts directions unit to 1e-9, and a routine that
+    /// assumes a unit `w` (a projection `q·w`, a sine `|w × w_b|`) then errs by this,
+    /// relative. The generators reach such directions: normalising a vector of
+    /// magnitude 1e-160 squares into subnormals (a fuzz case had `|w| − 1 = 1.1e-13`).
+    #[must_use]
+    pub fn unit_err(&self) -> f64 {
+        (self.w.length_squared() - 1.0).abs()
+    }
+
     /// The reversed segment: `o' = o + (s_min + s_max) w`, `w' = −w`, same range; the
     /// point at `s'` is the original's at `s_min + s_max − s'` (up to the rounding of
     /// `o'`). `None` if `o'` is not finite.
@@ -1291,11 +1300,14 @@ fn scaled_length(v: DVec3) -> f64 {
 /// endpoint error: see the derivation at [`cylinder_member`]).
 fn ball_member(q: DVec3, w: DVec3, r: f64, s: f64) -> Member {
     let d = scaled_length(q + w * s);
+    // `ball_chord` projects with `q·w`, assuming a unit `w`: its ends move by
+    // `|w·w − 1| · X` for a direction unit only to that.
+    let unit_err = (w.length_squared() - 1.0).abs();
     classify(&[Constraint {
         value: d,
         lo: f64::NEG_INFINITY,
         hi: r,
-        tol: FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + r),
+        tol: FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + r) + unit_err * x_scale(q, s),
     }])
 }
 
@@ -1588,8 +1600,12 @@ fn check_approach_one(case: &ApproachCase, sc: &SegCase) -> Option<(geometry::Ap
         return None;
     }
     // sin θ by the half-angle route |w_c − w_b| |w_c + w_b| / 2, not a cross product.
-    let sin = 0.5 * (sc.w - case.w_b).length() * (sc.w + case.w_b).length();
+    // (The half-angle identity holds for unit vectors: normalise first.)
+    let (wc, wb) = (sc.w.normalize(), case.w_b.normalize());
+    let sin = 0.5 * (wc - wb).length() * (wc + wb).length();
     let band = FUZZ_DEGENERACY_BAND_ULPS * EPS;
+    // The routine's `|w_c × w_b|` is the sine times `|w_c| |w_b|`.
+    let stretch = sc.unit_err() + (case.w_b.length_squared() - 1.0).abs();
     if sin > DEGENERACY_THRESHOLD + band {
         assert!(
             a.is_some(),
@@ -1612,7 +1628,7 @@ fn check_approach_one(case: &ApproachCase, sc: &SegCase) -> Option<(geometry::Ap
         "closest_approach returned non-finite or negative values {a:?}\n{case:?}"
     );
     assert!(
-        close(a.sin_theta, sin, band),
+        close(a.sin_theta, sin, band + stretch * sin),
         "closest_approach sin θ {:?} differs from {sin:?}\n{case:?}",
         a.sin_theta
     );
@@ -1721,7 +1737,11 @@ fn check_point_one(case: &PointDistCase, sc: &SegCase) -> Option<(f64, f64, f64)
     }
     // The routine forms the distance with `length()`, whose squares underflow below
     // ~1e-154: distances below the minimum magnitude are not judged (absolute floor).
-    let tol = FUZZ_COORD_ULPS * EPS * x_scale(q, s) + FUZZ_MIN_MAGNITUDE;
+    // The routine projects with `q·w`: for a direction unit only to `|w·w − 1|` the
+    // parameter and the gradient below err by that times `|q|`.
+    let tol = FUZZ_COORD_ULPS * EPS * x_scale(q, s)
+        + FUZZ_MIN_MAGNITUDE
+        + 2.0 * sc.unit_err() * (q.length() + s.abs());
     let at = |t: f64| scaled_length(q - sc.w * t);
     assert!(
         close(d, at(s), tol),
@@ -1731,7 +1751,7 @@ fn check_point_one(case: &PointDistCase, sc: &SegCase) -> Option<(f64, f64, f64)
     // Brute force: no sample of the segment is nearer than the answer.
     for i in 0..=32 {
         let t = (sc.s_min + (sc.s_max - sc.s_min) * f64::from(i) / 32.0).clamp(sc.s_min, sc.s_max);
-        let tol_t = FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + t.abs()) + FUZZ_MIN_MAGNITUDE;
+        let tol_t = FUZZ_COORD_ULPS * EPS * (x_scale(q, s) + t.abs()) + tol;
         assert!(
             !(d > at(t) + tol_t),
             "point_segment_distance {d:?} at s = {s:?} exceeds the distance {:?} at s = {t:?}\n{case:?}",
@@ -2299,9 +2319,11 @@ pub fn check_bb1d(case: &Bb1dCase) {
             );
             if iso && inside && judge {
                 // The exponent's error: its terms' rounding and the parameters' error.
+                // `sin θ` carries `|w·w − 1|` of both directions (see check_approach_one).
+                let stretch = case.seg.unit_err() + (e.dir.length_squared() - 1.0).abs();
                 let rel = value_rel(
                     sigma_t * a.s.abs() + (e.decay * a.t).abs(),
-                    (sigma_t + e.decay.abs()) * tol,
+                    (sigma_t + e.decay.abs()) * tol + stretch,
                 );
                 assert!(
                     value_close(c.value, want, rel),
