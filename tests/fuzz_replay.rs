@@ -97,7 +97,8 @@ replay_tests!(
 );
 
 // ------------------------------------------------------------------------------------
-// Crate bugs the fuzzer found (these fail until src/ is fixed)
+// Crate bugs the fuzzer found (these fail until src/ is fixed; the first three pass
+// since commit 189aebe)
 // ------------------------------------------------------------------------------------
 
 /// `cylinder_chord` for a segment nearly parallel to the axis with a large
@@ -159,6 +160,39 @@ fn cylinder_chord_nearly_axial_unit_radius() {
         chord, None,
         "the segment is at distance 2 from an axis of radius 1"
     );
+}
+
+/// The fix of the bug above (commit 189aebe: segments within 1e-12 rad of the axis take
+/// the parallel branch, radial distance held constant) drops chords where the tilt
+/// times the segment's extent is comparable to the radius. Found by reading the fix
+/// and confirmed with the fuzz check. Axis `ẑ` through the origin, length 1e13,
+/// radius 1; segment `(0.5, 0, 0) + s (5e-13, 0, 1)`, `s ∈ [0, 1e13]` (the direction
+/// is unit to 1e-25). By hand its radial distance is `0.5 + 5e-13 s`, at most 1 for
+/// `s ≤ 1e12`, and its axial coordinate `s` is in `[0, 1e13]`: the chord is
+/// `[0, 1e12]`. Observed: `None` (the constant radial distance is taken at the
+/// segment's point nearest the axis centre, `s ≈ 5e12`, where it is 3).
+#[test]
+fn cylinder_chord_nearly_axial_long_segment() {
+    let w_c = DVec3::new(5e-13, 0.0, 1.0);
+    let seg = Segment::new(DVec3::new(0.5, 0.0, 0.0), w_c, 0.0, 1e13).unwrap();
+    let chord = cylinder_chord(&seg, DVec3::ZERO, DVec3::Z, 1e13, 1.0);
+    let c = chord.expect("the segment runs inside the cylinder for s in [0, 1e12]");
+    assert!(
+        c.s_minus == 0.0 && (c.s_plus - 1e12).abs() <= 1e-6 * 1e12,
+        "chord {c:?}, expected [0, 1e12]"
+    );
+    checks::check_cylinder_chord(&CylinderCase {
+        origin: DVec3::ZERO,
+        w: DVec3::Z,
+        length: 1e13,
+        r: 1.0,
+        seg: SegCase {
+            o: DVec3::new(0.5, 0.0, 0.0),
+            w: w_c,
+            s_min: 0.0,
+            s_max: 1e13,
+        },
+    });
 }
 
 // ------------------------------------------------------------------------------------
