@@ -195,6 +195,27 @@ fn cylinder_chord_nearly_axial_long_segment() {
     });
 }
 
+/// The overflow of `disc / a` remains after 189aebe for radii above ~1.3e142 (tilts of
+/// at least 1e-12 keep `a ≥ 1e-24`, so `r² / a` overflows once `r > 1.3e142`; inside
+/// the fuzz checks' range). Axis `ẑ` through the origin, length 1, radius 1e145;
+/// segment `(2e145, 0, −1) + s (1e-11, 0, 1)`, `s ∈ [0, 3]`. By hand its radial
+/// distance is `2e145 + 1e-11 s ≥ 2e145 > r`: no chord. Observed: `Some([0, 3])`.
+#[test]
+fn cylinder_chord_huge_radius_overflow() {
+    let seg = Segment::new(
+        DVec3::new(2e145, 0.0, -1.0),
+        DVec3::new(1e-11, 0.0, 1.0),
+        0.0,
+        3.0,
+    )
+    .unwrap();
+    let chord = cylinder_chord(&seg, DVec3::ZERO, DVec3::Z, 1.0, 1e145);
+    assert_eq!(
+        chord, None,
+        "the segment is 2e145 from an axis of radius 1e145"
+    );
+}
+
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------
