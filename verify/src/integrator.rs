@@ -19,7 +19,7 @@ use photon_kernels::transmittance::{sample_chord, sample_free_flight};
 use rayon::prelude::*;
 
 use crate::photon::{self, Coverage, Needs, Orders, PhotonMap, TraceSettings, TraceStats};
-use crate::query::PrimitiveIndex;
+use crate::query::{PrimitiveIndex, Projection, tile_of};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use crate::transport::sample_light;
@@ -239,6 +239,69 @@ impl Primitives {
         }
     }
 
+    /// Builds the camera-ray candidates by image tile of every kind (for
+    /// [`Pass::render`]); supports as in [`Primitives::build`], blur radius `r`.
+    fn prepare_camera_grids(&self, proj: &Projection, r: f64, planes_r: f64) {
+        let c = proj.position();
+        // Cubes of half-width h around the ends contain the balls of radius r: the hull
+        // of a beam's (a point's) cubes contains its support, whose distance from the
+        // camera is at least the axis's less h √3.
+        let h = r * (1.0 + 1e-9);
+        let cube = |p: DVec3| -> [DVec3; 8] {
+            std::array::from_fn(|k| {
+                let s = |bit: usize| if (k >> bit) & 1 == 1 { h } else { -h };
+                p + DVec3::new(s(0), s(1), s(2))
+            })
+        };
+        let reach = h * 3f64.sqrt() * (1.0 + 1e-9);
+        self.points.prepare_camera_grid(proj, |p| {
+            let x = p.position();
+            (cube(x).to_vec(), (c - x).length() - reach)
+        });
+        self.beams.prepare_camera_grid(proj, |b| {
+            let e = b.edge();
+            let (p0, d) = (b.origin(), e.dir * e.length);
+            let t = ((c - p0).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+            let near = if t.is_finite() {
+                (c - (p0 + d * t)).length() - reach
+            } else {
+                0.0
+            };
+            let mut v = cube(p0).to_vec();
+            v.extend(cube(p0 + d));
+            (v, near)
+        });
+        let hp = planes_r * (1.0 + 1e-9);
+        self.planes.prepare_camera_grid(proj, |q| {
+            let f = q.frame();
+            let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
+            let n = f.normal() * hp;
+            let mut v = Vec::with_capacity(8);
+            for corner in [p, p + a, p + b, p + a + b] {
+                v.push(corner + n);
+                v.push(corner - n);
+            }
+            // The slab lies within hp of the plane through p (relative rounding of the
+            // unit normal aside, which the 1e-9 relative slack covers).
+            let gap = (c - p).dot(f.normal()).abs();
+            let near = gap - hp - 1e-9 * (gap + (c - p).length());
+            (v, near)
+        });
+        self.volumes.prepare_camera_grid(proj, |v| {
+            let f = v.frame();
+            let [a, b, d] = f.edges();
+            let p = f.origin();
+            let corners = (0..8)
+                .map(|k| {
+                    p + a * f64::from(k & 1)
+                        + b * f64::from((k >> 1) & 1)
+                        + d * f64::from((k >> 2) & 1)
+                })
+                .collect();
+            (corners, 0.0)
+        });
+    }
+
     /// Counts by kind: points, beams, planes, volumes.
     pub fn counts(&self) -> [u64; 4] {
         [
@@ -306,6 +369,7 @@ impl<'a> Pass<'a> {
             rng,
             &mut intervals,
             &self.counters,
+            None,
         )
     }
 
@@ -317,6 +381,19 @@ impl<'a> Pass<'a> {
         let cam = scene.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
         let camera_inside = scene.in_medium(cam.position);
+        // Camera rays query the primitives of their image tile instead of the BVHs.
+        let grids = match (&self.prims, Projection::new(&cam)) {
+            (Some(prims), Some(proj)) => {
+                let planes_r = if settings.estimator == Estimator::Qb1d {
+                    self.r
+                } else {
+                    0.0
+                };
+                prims.prepare_camera_grids(&proj, self.r, planes_r);
+                true
+            }
+            _ => false,
+        };
         let rows: Vec<Option<Vec<DVec3>>> = (0..h)
             .into_par_iter()
             .map(|y| {
@@ -340,6 +417,7 @@ impl<'a> Pass<'a> {
                         &mut rng,
                         &mut intervals,
                         &self.counters,
+                        grids.then(|| tile_of(cam.width, x as u32, y as u32)),
                     ));
                 }
                 Some(row)
@@ -400,6 +478,7 @@ fn pixel(
     rng: &mut Rng,
     intervals: &mut Vec<(f64, f64)>,
     counters: &Counters,
+    tile: Option<u32>,
 ) -> DVec3 {
     let Some(medium) = scene.medium else {
         return if settings.volume_only {
@@ -422,9 +501,11 @@ fn pixel(
         counters.segments.fetch_add(1, Ordering::Relaxed);
         let v = match medium.hg() {
             Some(hg) => {
-                volume::<HenyeyGreenstein>(scene, settings, prims, r, &seg, hg, rng, counters)
+                volume::<HenyeyGreenstein>(scene, settings, prims, r, &seg, hg, rng, counters, tile)
             }
-            None => volume::<Isotropic>(scene, settings, prims, r, &seg, Isotropic, rng, counters),
+            None => volume::<Isotropic>(
+                scene, settings, prims, r, &seg, Isotropic, rng, counters, tile,
+            ),
         };
         l += v * tr_before;
         tr_before *= (-sigma_t * (s1 - s0)).exp();
@@ -448,6 +529,7 @@ fn volume<P: Phase + Send + Sync>(
     phase: P,
     rng: &mut Rng,
     counters: &Counters,
+    tile: Option<u32>,
 ) -> DVec3 {
     let m = scene.medium.expect("volume() is called only with a medium");
     let kmedium = KMedium::new(m.sigma_s.x, m.sigma_a.x, phase).expect("validated when loading");
@@ -466,7 +548,7 @@ fn volume<P: Phase + Send + Sync>(
     let (o, w, s_max) = (seg.origin(), seg.dir(), seg.s_max());
     let kernel = settings.kernel;
     // Beams: all of bb1d, or single scattering for planes and volumes.
-    prims.beams.for_each_on_ray(o, w, s_max, |b| {
+    prims.beams.for_each_candidate(tile, o, w, s_max, |b| {
         evals += 1;
         if let Some(c) = bb1d(&kmedium, &b.prim, seg, kernel, r) {
             l += b.power() * c.value;
@@ -487,7 +569,7 @@ fn volume<P: Phase + Send + Sync>(
         }
         Estimator::Pb2d | Estimator::Pb3d => {
             let is_2d = settings.estimator == Estimator::Pb2d;
-            prims.points.for_each_on_ray(o, w, s_max, |p| {
+            prims.points.for_each_candidate(tile, o, w, s_max, |p| {
                 evals += 1;
                 let c = if is_2d {
                     pb2d(&kmedium, &p.prim, seg, kernel, r)
@@ -504,7 +586,7 @@ fn volume<P: Phase + Send + Sync>(
     // Planes: qb0d / qb1d, and order 2 (qb0d) for the volume estimators.
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
-        prims.planes.for_each_on_ray(o, w, s_max, |q| {
+        prims.planes.for_each_candidate(tile, o, w, s_max, |q| {
             evals += 1;
             let visible = shadow_test(scene, q.needs_visibility, &mut rays, &mut skipped);
             let c = if blurred {
@@ -519,7 +601,7 @@ fn volume<P: Phase + Send + Sync>(
         });
     }
     match settings.estimator {
-        Estimator::Vb => prims.volumes.for_each_on_ray(o, w, s_max, |v| {
+        Estimator::Vb => prims.volumes.for_each_candidate(tile, o, w, s_max, |v| {
             evals += 1;
             let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
             let u = [rng.uniform()];

@@ -1,12 +1,15 @@
 //! Photon primitives in `obvhs` BVHs, and the queries of camera segments and camera
 //! points against them.
 
-use glam::{DVec3, Vec3A};
+use std::sync::OnceLock;
+
+use glam::{DMat3, DVec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 
 use crate::photon::Stored;
+use crate::scene::Camera;
 use crate::scene::bvh::{WideBox, build_bvhs, culling_ray};
 
 /// Primitives of one kind with a BVH over their (widened) bounds.
@@ -14,13 +17,19 @@ pub struct PrimitiveIndex<T> {
     /// The primitives.
     pub items: Vec<Stored<T>>,
     bvh: Option<(Bvh2, CwBvh)>,
+    /// Camera-ray candidates by image tile, built before rendering.
+    grid: OnceLock<TileGrid>,
 }
 
 impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// Builds the index; `bounds(prim)` gives each primitive's support as a box.
     pub fn build(items: Vec<Stored<T>>, bounds: impl Fn(&T) -> (DVec3, DVec3)) -> Self {
         if items.is_empty() {
-            return Self { items, bvh: None };
+            return Self {
+                items,
+                bvh: None,
+                grid: OnceLock::new(),
+            };
         }
         let raw: Vec<(DVec3, DVec3)> = items.iter().map(|s| bounds(&s.prim)).collect();
         let extent = raw.iter().fold(0.0f64, |m, (lo, hi)| {
@@ -35,6 +44,37 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         Self {
             items,
             bvh: Some(bvh),
+            grid: OnceLock::new(),
+        }
+    }
+
+    /// Builds the camera-ray candidates by image tile (once): `hull(prim)` gives points
+    /// whose convex hull contains the primitive's support, and a lower bound on the
+    /// support's distance from the camera (0 if unknown).
+    pub fn prepare_camera_grid(&self, proj: &Projection, hull: impl Fn(&T) -> (Vec<DVec3>, f64)) {
+        self.grid
+            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(|s| hull(&s.prim))));
+    }
+
+    /// Calls `f` for every primitive that a camera ray through image tile `tile` may
+    /// meet (a superset, in ascending index order); with `tile` `None`, or before
+    /// [`prepare_camera_grid`](Self::prepare_camera_grid), for every primitive whose box
+    /// the ray may cross, as [`for_each_on_ray`](Self::for_each_on_ray).
+    pub fn for_each_candidate(
+        &self,
+        tile: Option<u32>,
+        origin: DVec3,
+        dir: DVec3,
+        s_max: f64,
+        mut f: impl FnMut(&Stored<T>),
+    ) {
+        match (tile, self.grid.get()) {
+            (Some(t), Some(grid)) => {
+                for &i in grid.tile(t) {
+                    f(&self.items[i as usize]);
+                }
+            }
+            _ => self.for_each_on_ray(origin, dir, s_max, f),
         }
     }
 
@@ -75,5 +115,251 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
+    }
+}
+
+/// Tiles of the image, `TILE × TILE` pixels each, for camera-ray queries.
+pub const TILE: u32 = 8;
+
+/// The image tile of pixel `(x, y)` in an image `width` pixels wide.
+pub fn tile_of(width: u32, x: u32, y: u32) -> u32 {
+    (y / TILE) * width.div_ceil(TILE) + x / TILE
+}
+
+/// The central projection of a pinhole camera onto its image, in pixel coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct Projection {
+    position: DVec3,
+    /// Inverse of the columns `[forward, right, up]`: `d ↦ (λ, λu, λv)`.
+    inv: DMat3,
+    width: f64,
+    height: f64,
+    /// The largest `|forward + u right + v up|` over the image (at a corner).
+    max_norm: f64,
+}
+
+impl Projection {
+    /// The projection of `camera`; `None` if its frame is singular.
+    pub fn new(camera: &Camera) -> Option<Self> {
+        let m = DMat3::from_cols(camera.forward, camera.right, camera.up);
+        let det = m.determinant();
+        (det.is_finite() && det.abs() > 1e-12).then(|| Self {
+            position: camera.position,
+            inv: m.inverse(),
+            max_norm: [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+                .iter()
+                .map(|&(u, v)| (camera.forward + camera.right * u + camera.up * v).length())
+                .fold(0.0, f64::max)
+                * (1.0 + 1e-12),
+            width: f64::from(camera.width),
+            height: f64::from(camera.height),
+        })
+    }
+
+    /// The image point `(x, y)` in pixels of camera coordinates `(λ, λu, λv)` with `λ >
+    /// 0` (the inverse of [`Camera::direction`]).
+    fn pixel_of(&self, q: DVec3) -> (f64, f64) {
+        let (u, v) = (q.y / q.x, q.z / q.x);
+        ((u + 1.0) * 0.5 * self.width, (1.0 - v) * 0.5 * self.height)
+    }
+
+    /// The camera position.
+    pub fn position(&self) -> DVec3 {
+        self.position
+    }
+}
+
+/// Camera-ray candidates by image tile: for each tile, the primitives whose support
+/// can meet a ray from the camera through the tile (compressed rows, indices
+/// ascending).
+struct TileGrid {
+    offsets: Vec<u32>,
+    entries: Vec<u32>,
+}
+
+/// Where a convex support seen from the camera can appear on the image.
+enum Footprint {
+    /// Nowhere: the support lies behind the camera.
+    None,
+    /// Possibly anywhere: the support reaches the camera's plane.
+    All,
+    /// Inside this convex polygon (pixel coordinates, counter-clockwise).
+    Polygon(Vec<(f64, f64)>),
+}
+
+/// The footprint of the convex hull of `points`, none of which is nearer the camera
+/// than `near` (a lower bound on the distance from the camera to the support, 0 if
+/// unknown).
+///
+/// A camera ray's point at distance `s` has depth `λ ≥ s / max|f + u R + v U|` over the
+/// image, so no point of the support seen by a ray has depth below `δ = near / max|…|`:
+/// the hull is clipped to the half-space `λ ≥ δ` (its vertices there, and where the
+/// segments between every two points cross `λ = δ`). The central projection maps a
+/// hull of points of positive depth onto the hull of their images, so the polygon
+/// contains the image of every point of the support that a camera ray can meet.
+fn footprint(proj: &Projection, points: &[DVec3], near: f64) -> Footprint {
+    let local: Vec<DVec3> = points
+        .iter()
+        .map(|&p| proj.inv * (p - proj.position))
+        .collect();
+    let scale = points.iter().fold(0.0f64, |m, p| {
+        m.max((*p - proj.position).abs().max_element())
+    });
+    let eps = 1e-9 * scale.max(1e-300);
+    let delta = near * (1.0 - 1e-9) / proj.max_norm;
+    if !(delta > eps) {
+        // No usable bound: the support may reach the camera.
+        if local.iter().all(|q| q.x < -eps) {
+            return Footprint::None;
+        }
+        if local.iter().any(|q| q.x <= eps) {
+            return Footprint::All;
+        }
+    }
+    let delta = delta.max(eps);
+    let mut clipped: Vec<DVec3> = local.iter().copied().filter(|q| q.x >= delta).collect();
+    if clipped.is_empty() {
+        return Footprint::None;
+    }
+    for (i, a) in local.iter().enumerate() {
+        for b in &local[i + 1..] {
+            if (a.x - delta) * (b.x - delta) < 0.0 {
+                let t = (a.x - delta) / (a.x - b.x);
+                let mut q = *a + (*b - *a) * t;
+                q.x = q.x.max(delta);
+                clipped.push(q);
+            }
+        }
+    }
+    let image: Vec<(f64, f64)> = clipped.iter().map(|q| proj.pixel_of(*q)).collect();
+    if image
+        .iter()
+        .any(|&(x, y)| !(x.is_finite() && y.is_finite()))
+    {
+        return Footprint::All;
+    }
+    Footprint::Polygon(convex_hull(image))
+}
+
+/// Andrew's monotone chain: the convex hull, counter-clockwise, without collinear points.
+fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Margin in pixels around footprints: far above the rounding of projections and of
+/// camera directions (about 1e-12 pixels), far below a pixel.
+const PIXEL_MARGIN: f64 = 1e-4;
+
+/// Whether the (counter-clockwise, convex) polygon and the rectangle `[x0, x1] × [y0,
+/// y1]` may overlap: no polygon edge separates them (the rectangle's own axes were
+/// tested by the caller's bounding box). Conservative by `PIXEL_MARGIN`.
+fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64, y1: f64) -> bool {
+    if poly.len() < 3 {
+        return true;
+    }
+    let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+    for i in 0..poly.len() {
+        let a = poly[i];
+        let b = poly[(i + 1) % poly.len()];
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = (ex * ex + ey * ey).sqrt();
+        if !(len > 0.0) {
+            continue;
+        }
+        // Outward normal of a counter-clockwise edge: (ey, −ex) / len.
+        let outside = corners
+            .iter()
+            .all(|&(x, y)| ((x - a.0) * ey - (y - a.1) * ex) / len > PIXEL_MARGIN);
+        if outside {
+            return false;
+        }
+    }
+    true
+}
+
+impl TileGrid {
+    fn build(proj: &Projection, hulls: impl Iterator<Item = (Vec<DVec3>, f64)>) -> Self {
+        let tile = f64::from(TILE);
+        let tiles_x = (proj.width as u32).div_ceil(TILE);
+        let tiles_y = (proj.height as u32).div_ceil(TILE);
+        let n_tiles = (tiles_x * tiles_y) as usize;
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (i, (points, near)) in hulls.enumerate() {
+            let i = i as u32;
+            match footprint(proj, &points, near) {
+                Footprint::None => {}
+                Footprint::All => pairs.extend((0..n_tiles as u32).map(|t| (t, i))),
+                Footprint::Polygon(poly) => {
+                    let (mut lo, mut hi) = (
+                        (f64::INFINITY, f64::INFINITY),
+                        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+                    );
+                    for &(x, y) in &poly {
+                        lo = (lo.0.min(x), lo.1.min(y));
+                        hi = (hi.0.max(x), hi.1.max(y));
+                    }
+                    let m = PIXEL_MARGIN;
+                    let range = |lo: f64, hi: f64, n: u32| {
+                        let a = ((lo - m) / tile).floor().max(0.0) as i64;
+                        let b = ((hi + m) / tile).floor().min(f64::from(n) - 1.0) as i64;
+                        a..=b
+                    };
+                    for ty in range(lo.1, hi.1, tiles_y) {
+                        for tx in range(lo.0, hi.0, tiles_x) {
+                            let (x0, y0) = (tx as f64 * tile, ty as f64 * tile);
+                            if polygon_meets_rect(&poly, x0, x0 + tile, y0, y0 + tile) {
+                                pairs.push((ty as u32 * tiles_x + tx as u32, i));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Counting sort by tile, stable: indices stay ascending within a tile.
+        let mut offsets = vec![0u32; n_tiles + 1];
+        for &(t, _) in &pairs {
+            offsets[t as usize + 1] += 1;
+        }
+        for t in 0..n_tiles {
+            offsets[t + 1] += offsets[t];
+        }
+        let mut next = offsets.clone();
+        let mut entries = vec![0u32; pairs.len()];
+        for &(t, i) in &pairs {
+            entries[next[t as usize] as usize] = i;
+            next[t as usize] += 1;
+        }
+        Self { offsets, entries }
+    }
+
+    fn tile(&self, t: u32) -> &[u32] {
+        let t = t as usize;
+        &self.entries[self.offsets[t] as usize..self.offsets[t + 1] as usize]
     }
 }
