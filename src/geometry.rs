@@ -498,8 +498,8 @@ impl Parallelogram {
 }
 
 /// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with `1/det[a, b, d]`
-/// precomputed; the dual frame `(b × d, d × a, a × b)/det` is formed per query (104
-/// bytes instead of 176).
+/// precomputed; the face normals `b × d, d × a, a × b` (the dual frame times `det`) are
+/// formed per query (104 bytes instead of 176).
 ///
 /// ```
 /// use glam::DVec3;
@@ -524,8 +524,9 @@ pub struct BoxChord {
     pub chord: Chord,
     /// `α(s)`, `β(s)`, `γ(s)`.
     pub coords: [Affine; 3],
-    /// The chord in the local parameter `σ = s − s_ref` (full relative accuracy of
-    /// its length).
+    /// The chord in the local parameter `σ = s − s_ref`, `s_ref` where the segment
+    /// crosses a face plane (full relative accuracy of its length; for a nearly flat
+    /// box, the same rounding of `det` as [`Parallelepiped::volume`]).
     pub local: LocalChord,
     /// `α(σ)`, `β(σ)`, `γ(σ)`.
     pub local_coords: [Affine; 3],
@@ -667,11 +668,19 @@ impl Parallelepiped {
         normals: &[DVec3; 3],
         rates: &[f64; 3],
     ) -> Option<([Affine; 3], f64)> {
-        // |cos| of the angle to each face normal, to a factor √3 (max-norm of n_m).
-        let cos = [0, 1, 2].map(|m| rates[m].abs() / normals[m].abs().max_element());
-        let i = if cos[1] > cos[0] {
-            if cos[2] > cos[1] { 2 } else { 1 }
-        } else if cos[2] > cos[0] {
+        // The pair with the largest |w·n_m| |cos θ_m|. A large |w·n_m| = |det|/ℓ_m puts
+        // the plane's crossing within the pair's slab length ℓ_m along the segment of
+        // the chord (the shortest ℓ_m is at most √3 (|a| + |b| + |d|)), so the other
+        // coordinates are small there and their subtraction from the face values costs
+        // ε ℓ_m; a large |cos θ_m| (to a factor √3: the max-norm of n_m) makes the
+        // crossing's parameter, whose error shifts the whole chord, accurate.
+        let score = [0, 1, 2].map(|m| {
+            let r = rates[m].abs();
+            r * (r / normals[m].abs().max_element())
+        });
+        let i = if score[1] > score[0] {
+            if score[2] > score[1] { 2 } else { 1 }
+        } else if score[2] > score[0] {
             2
         } else {
             0
@@ -760,8 +769,9 @@ pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalCho
 ///
 /// The radial quadratic is solved around its vertex `s_c`, with the discriminant from
 /// the perpendicular offset at `s_c`, as in [`ball_chord`]. A segment parallel to the
-/// axis to within `DEGENERACY_THRESHOLD` rad is inside for all of its range or not at
-/// all (by its radial distance near the cylinder's middle); the caps
+/// axis (to within 1.5e-154 rad, where `|w_c × w|²` would be subnormal) is inside for
+/// all of its range or not at all (by its radial distance near the cylinder's middle);
+/// the caps
 /// are tested like any slab. `None` for an empty chord, non-finite input, a non-unit
 /// `w` (beyond `1e-9`), `r` not positive or a negative `length`.
 #[inline]
@@ -790,10 +800,10 @@ pub fn cylinder_chord(
     let q_perp = h - w * axial.at0;
     let w_perp = seg.dir - w * axial.rate;
     let a = w_perp.length_squared();
-    if !(a > DEGENERACY_THRESHOLD * DEGENERACY_THRESHOLD) {
-        // Parallel to the axis to within 1e-12 rad: the radial distance is taken as
-        // constant (it changes by less than 1e-12 of the segment's length), which also
-        // keeps a subnormal `a` out of the quadratic.
+    if !(a >= f64::MIN_POSITIVE) {
+        // Parallel to the axis, or so nearly (|w_c × w| < 1.5e-154) that `a` would be
+        // subnormal: the radial distance is taken as constant (it changes by less than
+        // 1.5e-154 of the segment's length).
         return if q_perp.length_squared() <= r * r {
             seg.clip(s_ref, &[(axial, 0.0, length)]).map(|c| c.global)
         } else {
@@ -805,7 +815,8 @@ pub fn cylinder_chord(
     if !(disc >= 0.0) {
         return None;
     }
-    let half = crate::math::sqrt(disc / a);
+    // √disc / √a, not √(disc / a): the quotient overflows for huge radii at small tilts.
+    let half = crate::math::sqrt(disc) / crate::math::sqrt(a);
     // The radial constraint `|σ − σ_c| ≤ half`, as an affine coordinate.
     let radial = Affine {
         at0: -sigma_c,
