@@ -18,7 +18,9 @@ use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
 use photon_kernels::transmittance::{sample_chord, sample_free_flight};
 use rayon::prelude::*;
 
-use crate::photon::{self, Coverage, Needs, Orders, PhotonMap, TraceSettings, TraceStats};
+use crate::photon::{
+    self, Coverage, Needs, Orders, PhotonMap, PlaneGroup, Stored, TraceSettings, TraceStats,
+};
 use crate::query::{PrimitiveIndex, Projection, tile_of};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
@@ -182,10 +184,12 @@ pub struct PassStats {
 
 /// The photon primitives of a pass with their BVHs.
 pub struct Primitives {
-    points: PrimitiveIndex<photon_kernels::estimator::PhotonPoint>,
-    beams: PrimitiveIndex<photon_kernels::estimator::PhotonBeam>,
+    points: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonPoint>>,
+    beams: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonBeam>>,
+    /// Planes (kernel weight: the grey part of the power) and their groups.
     planes: PrimitiveIndex<photon_kernels::estimator::PhotonPlane>,
-    volumes: PrimitiveIndex<photon_kernels::estimator::PhotonVolume>,
+    plane_groups: Vec<PlaneGroup>,
+    volumes: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonVolume>>,
     /// Tracing statistics.
     pub stats: TraceStats,
 }
@@ -209,21 +213,24 @@ impl Primitives {
             0.0
         };
         Self {
-            points: PrimitiveIndex::build(map.points, |p| pad((p.position(), p.position()), r)),
+            points: PrimitiveIndex::build(map.points, |p| {
+                pad((p.prim.position(), p.prim.position()), r)
+            }),
             beams: PrimitiveIndex::build(map.beams, |b| {
-                let e = b.edge();
+                let (b, e) = (&b.prim, b.prim.edge());
                 pad(
                     photon::bounds(&[b.origin(), b.origin() + e.dir * e.length]),
                     r,
                 )
             }),
-            planes: PrimitiveIndex::build(map.planes, |q| {
+            planes: PrimitiveIndex::build(map.planes.planes, |q| {
                 let f = q.frame();
                 let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
                 pad(photon::bounds(&[p, p + a, p + b, p + a + b]), planes_r)
             }),
+            plane_groups: map.planes.groups,
             volumes: PrimitiveIndex::build(map.volumes, |v| {
-                let f = v.frame();
+                let f = v.prim.frame();
                 let [a, b, d] = f.edges();
                 let p = f.origin();
                 let corners: Vec<DVec3> = (0..8)
@@ -255,11 +262,11 @@ impl Primitives {
         };
         let reach = h * 3f64.sqrt() * (1.0 + 1e-9);
         self.points.prepare_camera_grid(proj, |p| {
-            let x = p.position();
+            let x = p.prim.position();
             (cube(x).to_vec(), (c - x).length() - reach)
         });
         self.beams.prepare_camera_grid(proj, |b| {
-            let e = b.edge();
+            let (b, e) = (&b.prim, b.prim.edge());
             let (p0, d) = (b.origin(), e.dir * e.length);
             let t = ((c - p0).dot(d) / d.length_squared()).clamp(0.0, 1.0);
             let near = if t.is_finite() {
@@ -288,7 +295,7 @@ impl Primitives {
             (v, near)
         });
         self.volumes.prepare_camera_grid(proj, |v| {
-            let f = v.frame();
+            let f = v.prim.frame();
             let [a, b, d] = f.edges();
             let p = f.origin();
             let corners = (0..8)
@@ -548,7 +555,7 @@ fn volume<P: Phase + Send + Sync>(
     let (o, w, s_max) = (seg.origin(), seg.dir(), seg.s_max());
     let kernel = settings.kernel;
     // Beams: all of bb1d, or single scattering for planes and volumes.
-    prims.beams.for_each_candidate(tile, o, w, s_max, |b| {
+    prims.beams.for_each_candidate(tile, o, w, s_max, |_, b| {
         evals += 1;
         if let Some(c) = bb1d(&kmedium, &b.prim, seg, kernel, r) {
             l += b.power() * c.value;
@@ -559,7 +566,7 @@ fn volume<P: Phase + Send + Sync>(
             let u = rng.uniform();
             if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, u) {
                 let y = seg.at(camera.0);
-                prims.points.for_each_at_point(y, |p| {
+                prims.points.for_each_at_point(y, |_, p| {
                     evals += 1;
                     if let Some(c) = pp3d(&kmedium, &p.prim, seg, camera, kernel, r) {
                         l += p.power() * c.value;
@@ -569,7 +576,7 @@ fn volume<P: Phase + Send + Sync>(
         }
         Estimator::Pb2d | Estimator::Pb3d => {
             let is_2d = settings.estimator == Estimator::Pb2d;
-            prims.points.for_each_candidate(tile, o, w, s_max, |p| {
+            prims.points.for_each_candidate(tile, o, w, s_max, |_, p| {
                 evals += 1;
                 let c = if is_2d {
                     pb2d(&kmedium, &p.prim, seg, kernel, r)
@@ -586,22 +593,31 @@ fn volume<P: Phase + Send + Sync>(
     // Planes: qb0d / qb1d, and order 2 (qb0d) for the volume estimators.
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
-        prims.planes.for_each_candidate(tile, o, w, s_max, |q| {
+        let groups = &prims.plane_groups;
+        // The group of the last candidate: tiles list candidates in ascending order.
+        let mut g = 0usize;
+        prims.planes.for_each_candidate(tile, o, w, s_max, |i, q| {
             evals += 1;
-            let visible = shadow_test(scene, q.needs_visibility, &mut rays, &mut skipped);
+            let start = if g == 0 { 0 } else { groups[g - 1].end };
+            if !(start <= i && i < groups[g].end) {
+                g = photon::group_index(groups, i);
+            }
+            let group = &groups[g];
+            let visible = shadow_test(scene, group.needs_visibility, &mut rays, &mut skipped);
+            // The kernel weight is the grey part of the power, the group's chroma the rest.
             let c = if blurred {
                 let u = [rng.uniform()];
-                qb1d(&kmedium, &q.prim, seg, r, &u, sampling, visible)
+                qb1d(&kmedium, q, seg, r, &u, sampling, visible)
             } else {
-                qb0d(&kmedium, &q.prim, seg, visible)
+                qb0d(&kmedium, q, seg, visible)
             };
             if let Some(c) = c {
-                l += q.power() * c.value;
+                l += group.chroma * c.value;
             }
         });
     }
     match settings.estimator {
-        Estimator::Vb => prims.volumes.for_each_candidate(tile, o, w, s_max, |v| {
+        Estimator::Vb => prims.volumes.for_each_candidate(tile, o, w, s_max, |_, v| {
             evals += 1;
             let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
             let u = [rng.uniform()];
@@ -612,7 +628,7 @@ fn volume<P: Phase + Send + Sync>(
         Estimator::Vp0d => {
             if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, rng.uniform()) {
                 let y = seg.at(camera.0);
-                prims.volumes.for_each_at_point(y, |v| {
+                prims.volumes.for_each_at_point(y, |_, v| {
                     evals += 1;
                     let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
                     if let Some(c) = vp0d(&kmedium, &v.prim, seg, camera, visible) {

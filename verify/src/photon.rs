@@ -111,6 +111,57 @@ impl<T> Stored<T> {
     }
 }
 
+/// Planes that share a colour, an order and a visibility need: consecutive in
+/// [`PlaneStore::planes`], up to index `end`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneGroup {
+    /// One past the last plane of the group.
+    pub end: u32,
+    /// The colour: the power per channel is the plane's kernel weight times this.
+    pub chroma: DVec3,
+    /// Medium-scattering order of the light it carries.
+    pub order: u8,
+    /// Whether their bounds touch scene geometry (else visibility is always 1).
+    pub needs_visibility: bool,
+}
+
+/// Photon planes at the kernel's own 128 bytes each: the grey part of the power `Φ` is
+/// the kernel weight (f64), and what the renderer adds (colour, order, visibility
+/// flag) is shared by a group of consecutive planes. The colour of a path is the
+/// product of its light's colour and the albedos it met, so a pass has few groups.
+#[derive(Clone, Debug, Default)]
+pub struct PlaneStore {
+    /// The planes, ordered by group.
+    pub planes: Vec<PhotonPlane>,
+    /// The groups, in order.
+    pub groups: Vec<PlaneGroup>,
+}
+
+impl PlaneStore {
+    /// The group of plane `i`.
+    pub fn group(&self, i: u32) -> &PlaneGroup {
+        &self.groups[group_index(&self.groups, i)]
+    }
+
+    /// How many planes.
+    pub fn len(&self) -> usize {
+        self.planes.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.planes.is_empty()
+    }
+}
+
+/// The index of the group of plane `i` among `groups` (ordered, `i` below the last end).
+pub fn group_index(groups: &[PlaneGroup], i: u32) -> usize {
+    groups.partition_point(|g| g.end <= i)
+}
+
+/// What groups a plane while tracing: colour bits, order, visibility need.
+type PlaneKey = ([u64; 3], u8, bool);
+
 /// Everything one pass of photon tracing built.
 #[derive(Default)]
 pub struct PhotonMap {
@@ -119,7 +170,9 @@ pub struct PhotonMap {
     /// Photon beams (short).
     pub beams: Vec<Stored<PhotonBeam>>,
     /// Photon planes (short–short).
-    pub planes: Vec<Stored<PhotonPlane>>,
+    pub planes: PlaneStore,
+    /// Planes as traced, with their group keys (grouped by [`trace`]).
+    traced_planes: Vec<(PlaneKey, PhotonPlane)>,
     /// Photon volumes.
     pub volumes: Vec<Stored<PhotonVolume>>,
     /// Statistics.
@@ -187,7 +240,7 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
     for part in parts {
         map.points.extend(part.points);
         map.beams.extend(part.beams);
-        map.planes.extend(part.planes);
+        map.traced_planes.extend(part.traced_planes);
         map.volumes.extend(part.volumes);
         let s = &mut map.stats;
         s.paths += part.stats.paths;
@@ -200,8 +253,37 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
     let rescale = |p: &mut [f32; 3]| p.iter_mut().for_each(|c| *c = (*c as f64 * scale) as f32);
     map.points.iter_mut().for_each(|p| rescale(&mut p.power));
     map.beams.iter_mut().for_each(|p| rescale(&mut p.power));
-    map.planes.iter_mut().for_each(|p| rescale(&mut p.power));
     map.volumes.iter_mut().for_each(|p| rescale(&mut p.power));
+    // Group the planes: a stable sort keeps the traced order within a group.
+    let mut traced = std::mem::take(&mut map.traced_planes);
+    traced.sort_by_key(|t| t.0);
+    let mut store = PlaneStore {
+        planes: Vec::with_capacity(traced.len()),
+        groups: Vec::new(),
+    };
+    for (i, (key, plane)) in traced.into_iter().enumerate() {
+        let (bits, order, needs_visibility) = key;
+        let group = PlaneGroup {
+            end: i as u32 + 1,
+            chroma: DVec3::from_array(bits.map(f64::from_bits)),
+            order,
+            needs_visibility,
+        };
+        match store.groups.last_mut() {
+            Some(g)
+                if (
+                    g.chroma.to_array().map(f64::to_bits),
+                    g.order,
+                    g.needs_visibility,
+                ) == key =>
+            {
+                g.end = group.end;
+            }
+            _ => store.groups.push(group),
+        }
+        store.planes.push(plane);
+    }
+    map.planes = store;
     map
 }
 
@@ -218,6 +300,10 @@ struct MediumSegment {
     length: f64,
     /// Weight `Φ_i` at the start.
     power: DVec3,
+    /// The same as `grey · chroma` divided by the path count, for planes: `grey` carries
+    /// every grey factor, `chroma` the light's colour and the albedos.
+    grey: f64,
+    chroma: DVec3,
     /// Medium collisions before the segment (`m_i`).
     prior: u32,
     /// Whether the segment starts at a medium collision.
@@ -245,6 +331,12 @@ fn trace_path<P: Phase>(
     let (needs, orders) = (settings.needs, settings.orders);
     let emission = sample_emission(scene, rng);
     let (mut x, mut w, mut power) = (emission.origin, emission.dir, emission.power);
+    let peak = power.max_element();
+    let (mut grey, mut chroma) = if peak > 0.0 {
+        (peak / settings.paths.max(1) as f64, power / peak)
+    } else {
+        (0.0, DVec3::ONE)
+    };
     let mut skip = emission.triangle;
     let mut inside = scene.in_medium(x);
     let mut prior = 0u32;
@@ -274,6 +366,8 @@ fn trace_path<P: Phase>(
                 dir: w,
                 length: hit.map_or(ell, |h| h.t),
                 power,
+                grey,
+                chroma,
                 prior,
                 after_collision,
             };
@@ -310,6 +404,7 @@ fn trace_path<P: Phase>(
                 w = next.dir;
                 skip = None;
                 power *= sigma_s / sigma_t;
+                grey *= sigma_s / sigma_t;
             }
             hit
         } else {
@@ -326,7 +421,7 @@ fn trace_path<P: Phase>(
                 inside = !inside;
                 continue;
             }
-            if !bounce(scene, h.triangle, &mut w, &mut power, rng) {
+            if !bounce(scene, h.triangle, &mut w, &mut power, &mut chroma, rng) {
                 break;
             }
         }
@@ -337,6 +432,7 @@ fn trace_path<P: Phase>(
                 break;
             }
             power /= q;
+            grey /= q;
         }
     }
     if let Some((older, b)) = waiting.take() {
@@ -347,7 +443,14 @@ fn trace_path<P: Phase>(
 
 /// Diffuse bounce off triangle `tri`: cosine-sampled direction on the side the photon
 /// came from, weight times albedo. False if the albedo is zero.
-fn bounce(scene: &Scene, tri: u32, w: &mut DVec3, power: &mut DVec3, rng: &mut Rng) -> bool {
+fn bounce(
+    scene: &Scene,
+    tri: u32,
+    w: &mut DVec3,
+    power: &mut DVec3,
+    chroma: &mut DVec3,
+    rng: &mut Rng,
+) -> bool {
     let t = &scene.triangles[tri as usize];
     let albedo = scene.materials[t.material as usize].albedo;
     if albedo == DVec3::ZERO {
@@ -360,6 +463,7 @@ fn bounce(scene: &Scene, tri: u32, w: &mut DVec3, power: &mut DVec3, rng: &mut R
     };
     *w = cosine_hemisphere(n, rng.pair());
     *power *= albedo;
+    *chroma *= albedo;
     true
 }
 
@@ -397,7 +501,7 @@ fn emit_plane(
         seg.start,
         Edge::short(seg.dir, seg.length),
         Edge::short(b.dir, b.length),
-        1.0,
+        seg.grey,
     ) {
         Some(plane) => {
             let (lo, hi) = bounds(&[
@@ -409,12 +513,8 @@ fn emit_plane(
             let needs_visibility = scene.bvh.touches(lo, hi);
             map.stats.planes_and_volumes += 1;
             map.stats.visibility_free += u64::from(!needs_visibility);
-            map.planes.push(Stored {
-                prim: plane,
-                power: to_f32(seg.power),
-                order: order as u8,
-                needs_visibility,
-            });
+            map.traced_planes
+                .push((plane_key(seg.chroma, order, needs_visibility), plane));
         }
         None => {
             // Degenerate (decided on directions alone): a beam along b from a uniform
@@ -484,17 +584,21 @@ fn emit_volume(
             map.stats.volume_fallbacks += 1;
             let u = rng.uniform() * seg.length;
             let origin = seg.start + seg.dir * u;
-            if let Some(plane) = PhotonPlane::new(origin, eb, ed, 1.0) {
-                let power = seg.power * (sigma_s * seg.length);
-                map.planes.push(Stored {
-                    prim: plane,
-                    power: to_f32(power),
-                    order: order as u8,
-                    needs_visibility: true,
-                });
+            if let Some(plane) = PhotonPlane::new(origin, eb, ed, seg.grey * (sigma_s * seg.length))
+            {
+                map.traced_planes
+                    .push((plane_key(seg.chroma, order, true), plane));
             }
         }
     }
+}
+
+fn plane_key(chroma: DVec3, order: u32, needs_visibility: bool) -> PlaneKey {
+    (
+        chroma.to_array().map(f64::to_bits),
+        order as u8,
+        needs_visibility,
+    )
 }
 
 /// The axis-aligned bounds of points.
@@ -506,10 +610,12 @@ pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
 }
 
 /// Bytes per stored primitive by kind (kernel primitive, power, order, flag): points,
-/// beams, planes, volumes.
+/// beams, planes (the kernel's plane alone: see [`PlaneStore`]), volumes.
 pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
     std::mem::size_of::<Stored<PhotonPoint>>(),
     std::mem::size_of::<Stored<PhotonBeam>>(),
-    std::mem::size_of::<Stored<PhotonPlane>>(),
+    std::mem::size_of::<PhotonPlane>(),
     std::mem::size_of::<Stored<PhotonVolume>>(),
 ];
+
+const _: () = assert!(BYTES_PER_PRIMITIVE[2] <= 128);

@@ -8,14 +8,14 @@ use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 
-use crate::photon::Stored;
 use crate::scene::Camera;
 use crate::scene::bvh::{WideBox, build_bvhs, culling_ray};
 
-/// Primitives of one kind with a BVH over their (widened) bounds.
+/// Primitives of one kind (`Stored` primitives, or kernel planes) with a BVH over their
+/// (widened) bounds. Queries pass each candidate's index with it.
 pub struct PrimitiveIndex<T> {
     /// The primitives.
-    pub items: Vec<Stored<T>>,
+    pub items: Vec<T>,
     bvh: Option<(Bvh2, CwBvh)>,
     /// Camera-ray candidates by image tile, built before rendering.
     grid: OnceLock<TileGrid>,
@@ -23,7 +23,7 @@ pub struct PrimitiveIndex<T> {
 
 impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// Builds the index; `bounds(prim)` gives each primitive's support as a box.
-    pub fn build(items: Vec<Stored<T>>, bounds: impl Fn(&T) -> (DVec3, DVec3)) -> Self {
+    pub fn build(items: Vec<T>, bounds: impl Fn(&T) -> (DVec3, DVec3)) -> Self {
         if items.is_empty() {
             return Self {
                 items,
@@ -31,7 +31,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
                 grid: OnceLock::new(),
             };
         }
-        let raw: Vec<(DVec3, DVec3)> = items.iter().map(|s| bounds(&s.prim)).collect();
+        let raw: Vec<(DVec3, DVec3)> = items.iter().map(&bounds).collect();
         let extent = raw.iter().fold(0.0f64, |m, (lo, hi)| {
             m.max(lo.abs().max_element()).max(hi.abs().max_element())
         });
@@ -53,7 +53,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// support's distance from the camera (0 if unknown).
     pub fn prepare_camera_grid(&self, proj: &Projection, hull: impl Fn(&T) -> (Vec<DVec3>, f64)) {
         self.grid
-            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(|s| hull(&s.prim))));
+            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(&hull)));
     }
 
     /// Calls `f` for every primitive that a camera ray through image tile `tile` may
@@ -66,12 +66,12 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         origin: DVec3,
         dir: DVec3,
         s_max: f64,
-        mut f: impl FnMut(&Stored<T>),
+        mut f: impl FnMut(u32, &T),
     ) {
         match (tile, self.grid.get()) {
             (Some(t), Some(grid)) => {
                 for &i in grid.tile(t) {
-                    f(&self.items[i as usize]);
+                    f(i, &self.items[i as usize]);
                 }
             }
             _ => self.for_each_on_ray(origin, dir, s_max, f),
@@ -85,23 +85,24 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         origin: DVec3,
         dir: DVec3,
         s_max: f64,
-        mut f: impl FnMut(&Stored<T>),
+        mut f: impl FnMut(u32, &T),
     ) {
         let Some((_, bvh)) = &self.bvh else { return };
         bvh.ray_traverse_anyhit(culling_ray(origin, dir, s_max), |_, id| {
-            f(&self.items[bvh.primitive_indices[id] as usize]);
+            let i = bvh.primitive_indices[id];
+            f(i, &self.items[i as usize]);
         });
     }
 
     /// Calls `f` for every primitive whose box may contain `p` (a superset).
-    pub fn for_each_at_point(&self, p: DVec3, mut f: impl FnMut(&Stored<T>)) {
+    pub fn for_each_at_point(&self, p: DVec3, mut f: impl FnMut(u32, &T)) {
         let Some((bvh2, _)) = &self.bvh else { return };
         let q = Vec3A::new(p.x as f32, p.y as f32, p.z as f32);
         bvh2.point_traverse(q, |bvh, node| {
             let node = &bvh.nodes[node as usize];
             let first = node.first_index as usize;
             for &i in &bvh.primitive_indices[first..first + node.prim_count as usize] {
-                f(&self.items[i as usize]);
+                f(i, &self.items[i as usize]);
             }
             true
         });
