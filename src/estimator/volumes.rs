@@ -73,7 +73,8 @@ impl PhotonVolume {
         self.weight
     }
 
-    /// The Jacobian `|det[w_a, w_b, w_d]| = |det[a, b, d]| / (|a| |b| |d|)`.
+    /// The Jacobian `|det[w_a, w_b, w_d]| = |det[a, b, d]| / (|a| |b| |d|)`, from the
+    /// frame's own `det` (that of the chord lengths).
     #[inline]
     #[must_use]
     pub fn jacobian(&self) -> f64 {
@@ -177,8 +178,12 @@ pub fn vb<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let bc = volume.frame.chord(seg)?;
-    // Integrate in the local parameter σ = s − s_ref (full relative accuracy of the
-    // chord's length).
+    // Integrate in the local parameter σ = s − s_ref, s_ref at a face plane's crossing
+    // (Parallelepiped::chord). There the coordinates are accurate and O(1), so for a
+    // nearly flat box, whose coordinates change by O(1) over a chord of length
+    // O(det), the exponent is O(1) at σ = 0 and its rate times the chord length is
+    // O(1) too: nothing cancels. The chord length carries the same rounding of det as
+    // the Jacobian, which cancels in their ratio.
     let (coords, local) = (bc.local_coords, bc.local);
     let exponent = Affine {
         at0: medium.sigma_t() * local.s_ref + volume.edge_exponent(coords.map(|c| c.at0)),
