@@ -119,8 +119,10 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     }
 }
 
-/// Tiles of the image, `TILE × TILE` pixels each, for camera-ray queries.
-pub const TILE: u32 = 8;
+/// Tiles of the image, `TILE × TILE` pixels each, for camera-ray queries (4: on
+/// cornell-fog 256², 14% fewer candidates than 8 for twice the memory; 2 gains 8% more
+/// for 2.5 times that again).
+pub const TILE: u32 = 4;
 
 /// The image tile of pixel `(x, y)` in an image `width` pixels wide.
 pub fn tile_of(width: u32, x: u32, y: u32) -> u32 {
