@@ -216,6 +216,100 @@ fn cylinder_chord_huge_radius_overflow() {
     );
 }
 
+/// `qb1d` loses its value when the plane's centre, its local reference `s_ref`, is far
+/// from the chord: it integrates `exp(−(c0 + c1 σ))` in `σ = s − s_ref` with
+/// `c0 = σ_t s_ref` (plus edge terms at the centre), and `c0 + c1 σ` cancels
+/// catastrophically. Minimised from the `qb1d` run
+/// (`fuzz/regressions/qb1d/far-local-reference-naive`): edge `b` of length 1.65e40
+/// runs along the ray, so `s_ref ≈ 8e39` while the chord is within `[0, 72]`.
+/// Expected by hand (the naive estimate with one sample `u = 0` at `s−`, all
+/// visible): `σ_s² (1/4π) Φ / (2 r |w_a × w_b|) · Δ · e^{−σ_t s−}`, with the chord
+/// `[s−, s+]` of `slab_chord` (fuzzed separately) and `|w_a × w_b|` formed here.
+/// Observed: 0 (expected 2.48e6).
+#[test]
+fn qb1d_value_lost_far_local_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let (sigma_s, sigma_a, weight, r) = (48.0, 72.0, 72.0, 0.1913909912109375);
+    let a = Edge::short(
+        DVec3::new(-0.7071067811865475, 0.0, 0.7071067811865475),
+        72.0,
+    );
+    let b_dir = DVec3::new(
+        -0.5773502691896258,
+        -0.5773502691896258,
+        -0.5773502691896258,
+    );
+    let b = Edge::short(b_dir, 1.6525713066466281e40);
+    let p = DVec3::new(72.0, -1.0, 0.9999847412109375);
+    let plane = PhotonPlane::new(p, a, b, weight).unwrap();
+    let seg = Segment::new(DVec3::new(0.0, 0.281982421875, 72.0), b_dir, 0.0, 72.0).unwrap();
+    let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    let c = qb1d(
+        &medium,
+        &plane,
+        &seg,
+        r,
+        &[0.0],
+        ChordSampling::Naive,
+        |_, _, _| true,
+    )
+    .expect("the segment crosses the slab");
+    let chord = c.chord;
+    let sin_ab = a.dir.cross(b.dir).length();
+    let want = sigma_s * sigma_s / (4.0 * std::f64::consts::PI) * weight / (2.0 * r * sin_ab)
+        * chord.length()
+        * (-(sigma_s + sigma_a) * chord.s_minus).exp();
+    assert!(
+        (c.value - want).abs() <= 1e-9 * want,
+        "qb1d naive {:?}, expected {want:?} on the chord {chord:?}",
+        c.value
+    );
+}
+
+/// The same issue for the control variate with everything visible (the value is then
+/// the closed form): minimised from the `qb1d` run
+/// (`fuzz/regressions/qb1d/far-local-reference-cv`), judged by the fuzz check's
+/// independent closed form (the minimiser turned it into a naive estimate). Observed:
+/// 0 (expected 1.78e-27).
+#[test]
+fn qb1d_value_lost_far_local_reference_2() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::Edge;
+    checks::check_qb1d(&checks::PlaneEstCase {
+        medium: checks::MediumCase {
+            sigma_s: 72.0,
+            sigma_a: 3.589457673292305e-289,
+            g: None,
+        },
+        p: DVec3::new(0.9842987060546875, 0.9842987060546875, 72.0),
+        a: Edge::short(
+            DVec3::new(-0.7071067811865475, 0.0, 0.7071067811865475),
+            64.0,
+        ),
+        b: Edge::short(
+            DVec3::new(
+                -0.5773502691896258,
+                -0.5773502691896258,
+                -0.5773502691896258,
+            ),
+            1.6525713055012686e40,
+        ),
+        weight: 72.0,
+        seg: SegCase {
+            o: DVec3::new(48.0, 0.9842987060546875, 0.9999847412109375),
+            w: DVec3::new(0.5773502691896257, 0.5773502691896257, 0.5773502691896257),
+            s_min: 0.9842987060546875,
+            s_max: 1.701934814453125,
+        },
+        r: 0.99609375,
+        u: vec![0.0],
+        sampling: ChordSampling::Naive,
+        vis: checks::VisGen::All,
+    });
+}
+
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------

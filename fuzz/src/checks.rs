@@ -2685,8 +2685,11 @@ pub fn check_qb1d(case: &PlaneEstCase) {
                 sl.chord.length(),
                 bound,
             ]);
+            // `None` ("no contribution") is accepted where the value is exactly 0 (a
+            // one-point chord, or σ_s = 0): a fuzz case had an intermediate overflow at
+            // the local reference turn 0 into NaN, which the routine refuses.
             assert!(
-                !(bound < 1e-3 * FUZZ_MAX_MAGNITUDE) || !f.in_range() || !ok,
+                !(bound < 1e-3 * FUZZ_MAX_MAGNITUDE) || bound == 0.0 || !f.in_range() || !ok,
                 "qb1d refused the slab chord {sl:?} (value bound {bound:e})\n{case:?}"
             );
         }
@@ -2774,6 +2777,10 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     }
     let co0 = f.coords(q + case.seg.w * s0);
     let (ta, tb, _) = f.tols(q, x_scale(q, s0), co0);
+    // The bound is the problem's conditioning: the exponent's terms on the chord. (The
+    // routine integrates from a local reference `s_ref` at the plane's centre; where
+    // that is far from the chord it loses accuracy beyond this bound, a crate issue
+    // kept in fuzz/regressions/qb1d and tests/fuzz_replay.rs.)
     let rel = value_rel(
         e0.abs() + e1.abs(),
         FUZZ_COORD_ULPS * EPS / f.sin + ka.abs() * ta + kb.abs() * tb,
@@ -2968,8 +2975,9 @@ pub fn check_vb(case: &VolumeEstCase) {
                 b.chord.length(),
                 bound,
             ]);
+            // As for qb1d, `None` is accepted for an exactly-zero value.
             assert!(
-                !(bound < 1e-3 * FUZZ_MAX_MAGNITUDE) || !ok,
+                !(bound < 1e-3 * FUZZ_MAX_MAGNITUDE) || bound == 0.0 || !ok,
                 "vb refused the box chord {b:?} (value bound {bound:e})\n{case:?}"
             );
         }
