@@ -510,7 +510,7 @@ fn emit_plane(
                 seg.start + b.dir * b.length,
                 seg.start + seg.dir * seg.length + b.dir * b.length,
             ]);
-            let needs_visibility = scene.bvh.touches(lo, hi);
+            let needs_visibility = plane_needs_visibility(scene, &plane, lo, hi);
             map.stats.planes_and_volumes += 1;
             map.stats.visibility_free += u64::from(!needs_visibility);
             map.traced_planes
@@ -591,6 +591,75 @@ fn emit_volume(
             }
         }
     }
+}
+
+/// Whether a shadow ray of the plane can meet a surface: its rays run inside the
+/// parallelogram, so only a surface triangle (not a medium boundary) that comes within
+/// a margin of it can block them. Triangles whose box touches the plane's box `[lo,
+/// hi]` are tested: the part of the triangle within `m` of the plane (clipped at
+/// heights `±m`), in plane coordinates, against the unit square widened by `m`. The
+/// margin `m` (1e-9 of the coordinates) and the polygon test's own far exceed the
+/// rounding of the exact ray–triangle test.
+fn plane_needs_visibility(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> bool {
+    let f = plane.frame();
+    let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
+    let m = 1e-9 * scale;
+    let n = f.normal();
+    scene.bvh.any_touching(lo, hi, |i| {
+        if scene.is_boundary(i) {
+            return false;
+        }
+        let t = &scene.triangles[i as usize];
+        let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
+        let d = v.map(|p| (p - f.origin()).dot(n));
+        if d.iter().all(|&d| d > m) || d.iter().all(|&d| d < -m) {
+            return false;
+        }
+        // The triangle within the slab |h| ≤ m: its vertices there, and where its
+        // edges cross h = ±m.
+        let mut pts: Vec<DVec3> = Vec::with_capacity(9);
+        for k in 0..3 {
+            let (a, b) = (k, (k + 1) % 3);
+            if d[a].abs() <= m {
+                pts.push(v[a]);
+            }
+            for level in [-m, m] {
+                if (d[a] - level) * (d[b] - level) < 0.0 {
+                    let s = (d[a] - level) / (d[a] - d[b]);
+                    pts.push(v[a] + (v[b] - v[a]) * s);
+                }
+            }
+        }
+        if pts.is_empty() {
+            return true; // cannot happen with the sign test above; stay conservative
+        }
+        let area = f.area();
+        let e = m * (f.edge_a().length().max(f.edge_b().length()) / area) * 4.0;
+        let uv: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|&p| {
+                let (alpha, beta, _) = f.coordinates(p);
+                (alpha, beta)
+            })
+            .collect();
+        if uv.iter().any(|&(a, b)| !(a.is_finite() && b.is_finite())) {
+            return true;
+        }
+        let (mut u0, mut u1, mut v0, mut v1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for &(a, b) in &uv {
+            (u0, u1, v0, v1) = (u0.min(a), u1.max(a), v0.min(b), v1.max(b));
+        }
+        if u1 < -e || u0 > 1.0 + e || v1 < -e || v0 > 1.0 + e {
+            return false;
+        }
+        let hull = crate::query::convex_hull(uv);
+        crate::query::polygon_meets_rect(&hull, -e, 1.0 + e, -e, 1.0 + e)
+    })
 }
 
 fn plane_key(chroma: DVec3, order: u32, needs_visibility: bool) -> PlaneKey {

@@ -245,7 +245,7 @@ fn footprint(proj: &Projection, points: &[DVec3], near: f64) -> Footprint {
 }
 
 /// Andrew's monotone chain: the convex hull, counter-clockwise, without collinear points.
-fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+pub(crate) fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     p.dedup();
     if p.len() < 3 {
@@ -282,7 +282,7 @@ const PIXEL_MARGIN: f64 = 1e-4;
 /// Whether the (counter-clockwise, convex) polygon and the rectangle `[x0, x1] × [y0,
 /// y1]` may overlap: no polygon edge separates them (the rectangle's own axes were
 /// tested by the caller's bounding box). Conservative by `PIXEL_MARGIN`.
-fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64, y1: f64) -> bool {
+pub(crate) fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64, y1: f64) -> bool {
     if poly.len() < 3 {
         return true;
     }

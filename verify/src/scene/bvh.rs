@@ -207,6 +207,24 @@ impl TriangleBvh {
         });
     }
 
+    /// Whether some triangle whose box overlaps the box `[lo, hi]` satisfies `pred`.
+    pub fn any_touching(&self, lo: DVec3, hi: DVec3, mut pred: impl FnMut(u32) -> bool) -> bool {
+        let Some((bvh2, _)) = self.bvh.as_ref() else {
+            return false;
+        };
+        let query = WideBox::new(lo, hi, 0.0).0;
+        let mut found = false;
+        bvh2.aabb_traverse(query, |bvh, node| {
+            let node = &bvh.nodes[node as usize];
+            let first = node.first_index as usize;
+            found = bvh.primitive_indices[first..first + node.prim_count as usize]
+                .iter()
+                .any(|&i| self.boxes[i as usize].0.intersect_aabb(&query) && pred(i));
+            !found // stop at the first
+        });
+        found
+    }
+
     /// Whether any triangle's box overlaps the box `[lo, hi]`: a photon primitive whose
     /// bounds touch no geometry needs no visibility test.
     pub fn touches(&self, lo: DVec3, hi: DVec3) -> bool {
