@@ -216,36 +216,39 @@ fn cylinder_chord_huge_radius_overflow() {
     );
 }
 
-/// `qb1d` loses its value when the plane's centre, its local reference `s_ref`, is far
-/// from the chord: it integrates `exp(−(c0 + c1 σ))` in `σ = s − s_ref` with
-/// `c0 = σ_t s_ref` (plus edge terms at the centre), and `c0 + c1 σ` cancels
-/// catastrophically. Minimised from the `qb1d` run
-/// (`fuzz/regressions/qb1d/far-local-reference-naive`): edge `b` of length 1.65e40
-/// runs along the ray, so `s_ref ≈ 8e39` while the chord is within `[0, 72]`.
-/// Expected by hand (the naive estimate with one sample `u = 0` at `s−`, all
-/// visible): `σ_s² (1/4π) Φ / (2 r |w_a × w_b|) · Δ · e^{−σ_t s−}`, with the chord
-/// `[s−, s+]` of `slab_chord` (fuzzed separately) and `|w_a × w_b|` formed here.
-/// Observed: 0 (expected 2.48e6).
+/// `qb1d` referred its chord to the plane's centre, `s_ref ≈ 8e39` away along edge `b`
+/// (length 1.65e40, running along the ray), where positions carry ~1e24 of rounding:
+/// it reported a chord and then lost its value. Minimised from the `qb1d` run
+/// (`fuzz/regressions/qb1d/far-local-reference-naive`). Since the frame keeps the
+/// corner `p` and refers queries to the segment point nearest it (clamped into the
+/// segment), the geometry is resolved where the segment is. By hand: the plane's unit
+/// normal is `n̂ = w_a × w_b = (1, −2, 1)/√6` (the edges are orthogonal unit vectors),
+/// the ray runs along `w_b`, so its height above the plane is constant,
+/// `(o − p)·n̂ = (−72 − 2·1.28198… + 71.00002)/√6 ≈ −1.455`, beyond the slab's
+/// `r = 0.19`: no chord, no contribution.
 #[test]
-fn qb1d_value_lost_far_local_reference() {
+fn qb1d_far_local_reference_resolves_the_slab() {
     use photon_kernels::control_variate::ChordSampling;
     use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
     use photon_kernels::phase::Isotropic;
     let (sigma_s, sigma_a, weight, r) = (48.0, 72.0, 72.0, 0.1913909912109375);
-    let a = Edge::short(
-        DVec3::new(-0.7071067811865475, 0.0, 0.7071067811865475),
-        72.0,
-    );
+    let a_dir = DVec3::new(-0.7071067811865475, 0.0, 0.7071067811865475);
     let b_dir = DVec3::new(
         -0.5773502691896258,
         -0.5773502691896258,
         -0.5773502691896258,
     );
+    let a = Edge::short(a_dir, 72.0);
     let b = Edge::short(b_dir, 1.6525713066466281e40);
     let p = DVec3::new(72.0, -1.0, 0.9999847412109375);
+    let o = DVec3::new(0.0, 0.281982421875, 72.0);
     let plane = PhotonPlane::new(p, a, b, weight).unwrap();
-    let seg = Segment::new(DVec3::new(0.0, 0.281982421875, 72.0), b_dir, 0.0, 72.0).unwrap();
+    let seg = Segment::new(o, b_dir, 0.0, 72.0).unwrap();
     let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    // The height by hand, with the normal (1, −2, 1)/√6 written out, not from the crate.
+    let q = o - p;
+    let height = (q.x - 2.0 * q.y + q.z) / 6f64.sqrt();
+    assert!(height.abs() > 1.4 && height.abs() > r, "height {height}");
     let c = qb1d(
         &medium,
         &plane,
@@ -254,17 +257,10 @@ fn qb1d_value_lost_far_local_reference() {
         &[0.0],
         ChordSampling::Naive,
         |_, _, _| true,
-    )
-    .expect("the segment crosses the slab");
-    let chord = c.chord;
-    let sin_ab = a.dir.cross(b.dir).length();
-    let want = sigma_s * sigma_s / (4.0 * std::f64::consts::PI) * weight / (2.0 * r * sin_ab)
-        * chord.length()
-        * (-(sigma_s + sigma_a) * chord.s_minus).exp();
-    assert!(
-        (c.value - want).abs() <= 1e-9 * want,
-        "qb1d naive {:?}, expected {want:?} on the chord {chord:?}",
-        c.value
+    );
+    assert_eq!(
+        c, None,
+        "a ray {height} from the plane is outside the slab of half-width {r}"
     );
 }
 
@@ -304,6 +300,47 @@ fn qb1d_value_lost_far_local_reference_2() {
             s_max: 1.701934814453125,
         },
         r: 0.99609375,
+        u: vec![0.0],
+        sampling: ChordSampling::Naive,
+        vis: checks::VisGen::All,
+    });
+}
+
+/// The same issue in `vb` (its 10-minute run crashed 342 times; 240 of those have an edge
+/// more than 1e15 times another, and every one examined has the box's local
+/// reference far from the chord in space or parameter). Minimised
+/// (`fuzz/regressions/vb/far-local-reference`): edge `a` of 4.3e25 along `−w_c`, a
+/// decaying edge `b` (`k = 71`), the segment crossing the box near its corner `p`.
+/// Judged by the fuzz check's independent closed form: naive estimate with `u = 0`,
+/// everything visible. Observed: 0 (expected 3.9e-41).
+#[test]
+fn vb_value_lost_far_local_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::Edge;
+    let third = 0.5773502691896258;
+    checks::check_vb(&checks::VolumeEstCase {
+        medium: checks::MediumCase {
+            sigma_s: 0.9999847412109375,
+            sigma_a: 0.0,
+            g: None,
+        },
+        p: DVec3::new(71.0, 71.0, 71.0),
+        e: [
+            Edge::short(DVec3::new(-third, -third, -third), 4.308451060646121e25),
+            Edge {
+                dir: DVec3::new(-third, -third, third),
+                length: 44.0,
+                decay: 71.0,
+            },
+            Edge::short(DVec3::new(third, -third, third), 71.0),
+        ],
+        weight: 0.7215576171875,
+        seg: SegCase {
+            o: DVec3::new(95.0, 95.0, 95.0),
+            w: DVec3::new(0.5773502691896257, 0.5773502691896257, 0.5773502691896257),
+            s_min: 95.0,
+            s_max: 190.0,
+        },
         u: vec![0.0],
         sampling: ChordSampling::Naive,
         vis: checks::VisGen::All,
