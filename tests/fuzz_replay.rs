@@ -308,43 +308,62 @@ fn qb1d_value_lost_far_local_reference_2() {
 
 /// The same issue in `vb` (its 10-minute run crashed 342 times; 240 of those have an edge
 /// more than 1e15 times another, and every one examined has the box's local
-/// reference far from the chord in space or parameter). Minimised
-/// (`fuzz/regressions/vb/far-local-reference`): edge `a` of 4.3e25 along `−w_c`, a
-/// decaying edge `b` (`k = 71`), the segment crossing the box near its corner `p`.
-/// Judged by the fuzz check's independent closed form: naive estimate with `u = 0`,
-/// everything visible. Observed: 0 (expected 3.9e-41).
+/// reference far from the chord). Minimised (`fuzz/regressions/vb/far-local-reference`):
+/// box corner `p = (71, 71, 71)`, edges `a = 4.3e25 (−1, −1, −1)/√3`,
+/// `b = 44 (−1, −1, 1)/√3`, `d = 71 (1, −1, 1)/√3`; segment `(95, 95, 95) + s (1, 1, 1)/√3`,
+/// `s ∈ [95, 190]`. By hand `y(s) − p = (24 + s/√3)(1, 1, 1) = −(24√3 + s)/|a| · a`,
+/// so `α = −(24√3 + s)/4.3e25 < 0`, `β = γ = 0`: the segment never enters the box
+/// (it runs away from it along `−a`). Observed (working tree of 08:15): the box chord
+/// is `[95, 190]` (`Parallelepiped::chord` reads `α ≈ 1.1e-16` at `s = 95`, the
+/// rounding of `α` at a reference 1e25 away) and `vb` returns a contribution.
 #[test]
-fn vb_value_lost_far_local_reference() {
-    use photon_kernels::control_variate::ChordSampling;
-    use photon_kernels::estimator::Edge;
+fn parallelepiped_chord_far_local_reference() {
+    use photon_kernels::geometry::Parallelepiped;
     let third = 0.5773502691896258;
-    checks::check_vb(&checks::VolumeEstCase {
-        medium: checks::MediumCase {
-            sigma_s: 0.9999847412109375,
-            sigma_a: 0.0,
-            g: None,
+    let a = DVec3::new(-third, -third, -third) * 4.308451060646121e25;
+    let b = DVec3::new(-third, -third, third) * 44.0;
+    let d = DVec3::new(third, -third, third) * 71.0;
+    let bx = Parallelepiped::new(DVec3::new(71.0, 71.0, 71.0), a, b, d).unwrap();
+    let w = DVec3::new(0.5773502691896257, 0.5773502691896257, 0.5773502691896257);
+    let seg = Segment::new(DVec3::new(95.0, 95.0, 95.0), w, 95.0, 190.0).unwrap();
+    let chord = bx.chord(&seg).map(|c| c.chord);
+    assert_eq!(
+        chord, None,
+        "the segment runs away from the box along -a (alpha < 0)"
+    );
+}
+
+/// `vb` on the same box and segment: no chord, so no contribution.
+#[test]
+fn vb_far_local_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonVolume, vb};
+    use photon_kernels::phase::Isotropic;
+    let third = 0.5773502691896258;
+    let vol = PhotonVolume::new(
+        DVec3::new(71.0, 71.0, 71.0),
+        Edge::short(DVec3::new(-third, -third, -third), 4.308451060646121e25),
+        Edge {
+            dir: DVec3::new(-third, -third, third),
+            length: 44.0,
+            decay: 71.0,
         },
-        p: DVec3::new(71.0, 71.0, 71.0),
-        e: [
-            Edge::short(DVec3::new(-third, -third, -third), 4.308451060646121e25),
-            Edge {
-                dir: DVec3::new(-third, -third, third),
-                length: 44.0,
-                decay: 71.0,
-            },
-            Edge::short(DVec3::new(third, -third, third), 71.0),
-        ],
-        weight: 0.7215576171875,
-        seg: SegCase {
-            o: DVec3::new(95.0, 95.0, 95.0),
-            w: DVec3::new(0.5773502691896257, 0.5773502691896257, 0.5773502691896257),
-            s_min: 95.0,
-            s_max: 190.0,
-        },
-        u: vec![0.0],
-        sampling: ChordSampling::Naive,
-        vis: checks::VisGen::All,
-    });
+        Edge::short(DVec3::new(third, -third, third), 71.0),
+        0.7215576171875,
+    )
+    .unwrap();
+    let w = DVec3::new(0.5773502691896257, 0.5773502691896257, 0.5773502691896257);
+    let seg = Segment::new(DVec3::new(95.0, 95.0, 95.0), w, 95.0, 190.0).unwrap();
+    let medium = Medium::new(0.9999847412109375, 0.0, Isotropic).unwrap();
+    let c = vb(
+        &medium,
+        &vol,
+        &seg,
+        &[0.0],
+        ChordSampling::Naive,
+        |_, _, _| true,
+    );
+    assert_eq!(c, None, "the segment never enters the volume");
 }
 
 // ------------------------------------------------------------------------------------
