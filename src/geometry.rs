@@ -155,6 +155,17 @@ impl Segment {
     /// `y(s_ref) − centre`. Chords are computed in `σ = s − s_ref`, so their length
     /// does not lose `ε · s` to the difference of two large parameters.
     #[inline(always)]
+    fn local_frame_clamped(&self, anchor: DVec3) -> (f64, DVec3) {
+        // The foot of the perpendicular from `anchor`, moved into the segment's range:
+        // a primitive far larger than the segment (a plane swept along a 1e40 free
+        // flight) must be referred to the part of it near the segment.
+        let q = self.origin - anchor;
+        let s_ref = (-q.dot(self.dir)).clamp(self.s_min, self.s_max);
+        (s_ref, q + self.dir * s_ref)
+    }
+
+    /// The local frame at the foot of the perpendicular from `centre` (not clamped).
+    #[inline(always)]
     fn local_frame(&self, centre: DVec3) -> (f64, DVec3) {
         let q = self.origin - centre;
         let s_ref = -q.dot(self.dir);
@@ -260,11 +271,13 @@ impl Affine {
 }
 
 /// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: the
-/// centre `c = p + (a + b)/2`, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
+/// corner `p` as given, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
 /// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the
 /// area. The edges are not stored: `a = |a × b| (dual_b × n̂)` and
 /// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
-/// them. 104 bytes, so a photon plane fits in 128.
+/// them. 104 bytes, so a photon plane fits in 128. Queries refer to the point of the
+/// segment nearest `p`, clamped into the segment's range, so a plane much larger than
+/// the segment is measured from the part of it near the segment.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -278,7 +291,7 @@ impl Affine {
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Parallelogram {
-    centre: DVec3,
+    origin: DVec3,
     normal: DVec3,
     dual_a: DVec3,
     dual_b: DVec3,
@@ -337,28 +350,21 @@ impl Parallelogram {
         let inv_area = 1.0 / area;
         let normal = cross * inv_area;
         let plane = Self {
-            centre: origin + (edge_a + edge_b) * 0.5,
+            origin,
             normal,
             dual_a: edge_b.cross(normal) * inv_area,
             dual_b: normal.cross(edge_a) * inv_area,
             area,
         };
         let finite = inv_area.is_finite() && plane.dual_a.is_finite() && plane.dual_b.is_finite();
-        (finite && plane.centre.is_finite()).then_some(plane)
+        finite.then_some(plane)
     }
 
-    /// The corner `p` (rebuilt from the centre and the edges, to a few ulp).
+    /// The corner `p`.
     #[inline]
     #[must_use]
     pub fn origin(&self) -> DVec3 {
-        self.centre - (self.edge_a() + self.edge_b()) * 0.5
-    }
-
-    /// The centre `p + (a + b)/2`.
-    #[inline]
-    #[must_use]
-    pub fn centre(&self) -> DVec3 {
-        self.centre
+        self.origin
     }
 
     /// The edge vector `a = |a × b| (dual_b × n̂)` (rebuilt, to a few ulp).
@@ -408,29 +414,17 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
-        let q = x - self.centre;
-        (
-            0.5 + q.dot(self.dual_a),
-            0.5 + q.dot(self.dual_b),
-            q.dot(self.normal),
-        )
+        let q = x - self.origin;
+        (q.dot(self.dual_a), q.dot(self.dual_b), q.dot(self.normal))
     }
 
     /// `α` and `β` along `seg` in the local parameter about `s_ref`, from the offset
-    /// `h = y(s_ref) − c`.
+    /// `h = y(s_ref) − p`.
     #[inline(always)]
     fn local_coordinates(&self, seg: &Segment, h: DVec3) -> (Affine, Affine) {
-        let alpha = Affine::along(seg, h, self.dual_a);
-        let beta = Affine::along(seg, h, self.dual_b);
         (
-            Affine {
-                at0: 0.5 + alpha.at0,
-                ..alpha
-            },
-            Affine {
-                at0: 0.5 + beta.at0,
-                ..beta
-            },
+            Affine::along(seg, h, self.dual_a),
+            Affine::along(seg, h, self.dual_b),
         )
     }
 
@@ -447,7 +441,7 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn hit(&self, seg: &Segment) -> Option<PlaneHit> {
-        let (s_ref, h) = seg.local_frame(self.centre);
+        let (s_ref, h) = seg.local_frame_clamped(self.origin);
         let rate = seg.dir.dot(self.normal);
         let sigma = -h.dot(self.normal) / rate;
         let s = s_ref + sigma;
@@ -479,7 +473,7 @@ impl Parallelogram {
         if !(r > 0.0 && r.is_finite()) {
             return None;
         }
-        let (s_ref, h) = seg.local_frame(self.centre);
+        let (s_ref, h) = seg.local_frame_clamped(self.origin);
         let height = Affine::along(seg, h, self.normal);
         let (alpha, beta) = self.local_coordinates(seg, h);
         let local = seg.clip(
@@ -629,14 +623,22 @@ impl Parallelepiped {
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
         let [a, b, d] = self.edges;
-        let half = (a + b + d) * 0.5;
-        let (s_ref, h) = seg.local_frame(self.origin + half);
-        // The offset from the corner p, in σ = s − s_ref.
-        let h = h + half;
+        // The offset from the corner p at the segment point nearest it (clamped into the
+        // segment: a box much larger than the segment is resolved where the segment is).
+        let (s_ref, h) = seg.local_frame_clamped(self.origin);
         let normals = [b.cross(d), d.cross(a), a.cross(b)];
         let rates = normals.map(|n| seg.dir.dot(n));
+        // Anchor at the face crossing only where it lies on the segment: a crossing far
+        // outside it (a box 1e25 long beside a short segment) would put the reference
+        // where the segment's own parameters no longer resolve, so there the
+        // coordinates are read at the segment point nearest the corner instead.
+        let on_segment = |sigma: f64| {
+            let s = s_ref + sigma;
+            s >= seg.s_min && s <= seg.s_max
+        };
         let (local_coords, sigma) = self
             .face_coordinates(h, seg.dir, &normals, &rates)
+            .filter(|&(_, sigma)| on_segment(sigma))
             .unwrap_or_else(|| {
                 (
                     normals.map(|n| Affine::along(seg, h, n * self.inv_det)),

@@ -110,7 +110,7 @@ impl PhotonPlane {
         let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
         let (a, b) = (self.frame.edge_a(), self.frame.edge_b());
         let len_b = b.length();
-        let on_a = self.frame.centre() + a * (alpha - 0.5) - b * 0.5;
+        let on_a = self.frame.origin() + a * alpha;
         (on_a, b / len_b, beta * len_b)
     }
 
