@@ -242,3 +242,18 @@ pub const FUZZ_FACTOR_MAGNITUDE: f64 = 1e100;
 /// exponent's uncertainty makes the value ill-conditioned (a factor `e^{δE}`, not
 /// `1 + δE`), and only finiteness and sign are asserted.
 pub const FUZZ_VALUE_MAX_REL: f64 = 1e-3;
+
+// --- Renderer integration (verify/tests/render.rs) ---
+
+/// Two renders of the same light agree if `|m_a − m_b| < 5 √(se_a² + se_b²)`, each `m`
+/// a mean of independent pass statistics (image or region means of ≥ 4 pixels, or of
+/// 256 stratified camera rays): a normal tail of 5.7e-7 per comparison; with standard
+/// errors estimated from ≥ 32 passes the Student tail is ≤ 2.2e-5. Valid only where
+/// the pass statistic has a finite variance: `pt` with a medium reaching the light
+/// has none (see the file), so those scenes are fenced.
+pub const RENDER_SIGMA: f64 = 5.0;
+/// The two quadrature routes of the single-scattering closed form (θ substitution, and
+/// geometric pieces in `s`) against each other, relative: each DE piece reaches ~1e-15
+/// and ≤ 60 pieces are summed; 1e-10 leaves a wide margin and is still 1e7 times
+/// below the Monte Carlo errors it serves as the exact value for.
+pub const RENDER_CLOSED_FORM_ROUTES_REL: f64 = 1e-10;
