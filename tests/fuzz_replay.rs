@@ -366,6 +366,46 @@ fn vb_far_local_reference() {
     assert_eq!(c, None, "the segment never enters the volume");
 }
 
+/// `pb3d` with a segment much shorter than its distance to the ball centre's
+/// projection: the chord is taken in the local parameter `σ = s − s_ref`, `s_ref` the
+/// centre's projection (≈ −58 here), and its length `Δ = 2.1e-15` drowns in the
+/// rounding of `σ ≈ 58` (ε·58 = 1.3e-14). Found by the `pb3d` run (522 crashes; the
+/// ones examined are this issue or its mirror, a far reference). By hand: the
+/// segment `(93, 93, 93) + s w`, `s ∈ [2.1075e-15, 4.215e-15]`, lies inside the ball of
+/// radius 93 around `(0.3647, 93, 93)` (its origin is 92.64 from the centre, its
+/// length 2e-15), so the chord is the whole segment and
+/// `value = (1/4π) (σ_s/σ_t) Φ · 3/(4π r³) · ∫ e^{−σ_t s} ds` with the integral
+/// `Δ e^{−σ_t s̄}`, `Δ = 2.1075e-15` exactly, `σ_t s̄ ≈ 3e-13`. Observed: 3.4 × that.
+#[test]
+fn pb3d_short_segment_far_local_reference() {
+    use photon_kernels::estimator::{Medium, PhotonPoint, pb3d};
+    use photon_kernels::phase::Isotropic;
+    let (sigma_s, sigma_a, weight, r) = (36.0, 64.0, 93.0, 93.0);
+    let centre = DVec3::new(0.3647003173828125, 93.0, 93.0);
+    let photon = PhotonPoint::new(
+        centre,
+        DVec3::new(0.649714512105111, 0.44711536316910866, 0.6147836243575244),
+        weight,
+    )
+    .unwrap();
+    let w = DVec3::new(0.6300633701219953, 0.4539166214857385, 0.6300633701219953);
+    let (s0, s1) = (2.1075e-15, 4.215e-15);
+    let seg = Segment::new(DVec3::new(93.0, 93.0, 93.0), w, s0, s1).unwrap();
+    let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    let c = pb3d(&medium, &photon, &seg, r).expect("the segment is inside the ball");
+    let pi = std::f64::consts::PI;
+    let sigma_t = sigma_s + sigma_a;
+    let want = 0.25 / pi * (sigma_s / sigma_t) * weight * 3.0 / (4.0 * pi * r * r * r)
+        * (s1 - s0)
+        * (-sigma_t * 0.5 * (s0 + s1)).exp();
+    assert!(
+        (c.value - want).abs() <= 1e-9 * want,
+        "pb3d {:?}, expected {want:?} (chord {:?})",
+        c.value,
+        c.chord
+    );
+}
+
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------

@@ -2145,10 +2145,12 @@ pub fn check_pb3d(case: &Pb3dCase) {
         (Some(c), None) => panic!("pb3d returned {c:?} where the ball chord is empty\n{case:?}"),
         (None, Some(_)) => {
             // Only an overflowing value may be refused.
+            // `None` ("no contribution") is accepted where the value is exactly 0, as
+            // for qb1d (a one-point chord times σ_s = 6.5e286 was refused as NaN).
             if iso && judge {
                 let w = want.unwrap_or(f64::NAN);
                 assert!(
-                    !(w.abs() < FUZZ_MAX_MAGNITUDE),
+                    !(w.abs() < FUZZ_MAX_MAGNITUDE) || w == 0.0,
                     "pb3d refused a chord with finite value {w:?}\n{case:?}"
                 );
             }
