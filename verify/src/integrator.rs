@@ -410,7 +410,8 @@ impl<'a> Pass<'a> {
                 let mut row = Vec::with_capacity(w);
                 let mut intervals = Vec::new();
                 for x in 0..w {
-                    let mut rng = Rng::new(settings.seed, 2 + 2 * self.index, (y * w + x) as u64);
+                    let mut rng =
+                        Rng::new(settings.seed, camera_stream(self.index), (y * w + x) as u64);
                     let [jx, jy] = rng.pair();
                     let dir = cam.direction(x as f64 + jx, y as f64 + jy);
                     row.push(pixel(
@@ -656,7 +657,9 @@ fn shadow_test<'a>(
     move |p, d, dist| {
         if needs {
             *rays += 1;
-            !scene.occluded(p, d, dist, [None, None])
+            // Medium boundaries block too: a plane or volume point reached through the
+            // outside of a (convex) bounded medium carries no light of this estimator.
+            !scene.occluded_or_leaves(p, d, dist)
         } else {
             *skipped += 1;
             true
@@ -892,4 +895,9 @@ fn trace_from<P: Phase>(
         w_c = wn;
     }
     l
+}
+
+/// The random stream of camera samples in pass `pass` (photon paths use the odd ones).
+pub fn camera_stream(pass: u64) -> u64 {
+    pass.wrapping_mul(2).wrapping_add(2)
 }

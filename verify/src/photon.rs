@@ -224,7 +224,11 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
         .map(|c| {
             let mut map = PhotonMap::default();
             for i in c * CHUNK..((c + 1) * CHUNK).min(settings.paths) {
-                let mut rng = Rng::new(settings.seed, 1 + 2 * settings.pass, i);
+                let mut rng = Rng::new(
+                    settings.seed,
+                    settings.pass.wrapping_mul(2).wrapping_add(1),
+                    i,
+                );
                 match scene.medium.and_then(|m| m.hg()) {
                     Some(hg) => {
                         trace_path::<HenyeyGreenstein>(scene, hg, settings, &mut rng, &mut map)
@@ -605,10 +609,8 @@ fn plane_needs_visibility(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVe
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
     let m = 1e-9 * scale;
     let n = f.normal();
+    // Medium boundaries count: shadow rays are blocked where they leave the medium.
     scene.bvh.any_touching(lo, hi, |i| {
-        if scene.is_boundary(i) {
-            return false;
-        }
         let t = &scene.triangles[i as usize];
         let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
         let d = v.map(|p| (p - f.origin()).dot(n));

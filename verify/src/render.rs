@@ -227,7 +227,8 @@ fn check_budget(scene: &Scene, settings: &Settings, max: u64) -> Result<(), Stri
         photons: pilot_paths,
         ..*settings
     };
-    let counts = Pass::new(scene, &pilot, u64::MAX).primitive_counts();
+    // Pass 0's own photons (the first `pilot_paths` of them): a typical pass.
+    let counts = Pass::new(scene, &pilot, 0).primitive_counts();
     let per_path = counts.iter().sum::<u64>() as f64 / pilot_paths as f64;
     let projected = (per_path * settings.photons as f64).ceil() as u64;
     if projected > max {
@@ -345,7 +346,7 @@ pub fn probe(
         let pass = Pass::new(scene, settings, passes);
         let mut acc = DVec3::ZERO;
         for i in 0..samples {
-            let mut rng = Rng::new(settings.seed, 2 + 2 * passes, i);
+            let mut rng = Rng::new(settings.seed, crate::integrator::camera_stream(passes), i);
             acc += pass.radiance(origin, dir, inside, &mut rng);
         }
         let mean = acc / samples as f64;

@@ -47,6 +47,16 @@ impl Scene {
         })
     }
 
+    /// Whether a surface or a medium boundary blocks `(0, dist)` along `dir`: the
+    /// visibility of a photon plane's or volume's point, which must be reached inside
+    /// the medium.
+    pub fn occluded_or_leaves(&self, origin: DVec3, dir: DVec3, dist: f64) -> bool {
+        let bounded = self.medium.is_some_and(|m| m.bounded);
+        self.bvh.occluded(&self.triangles, origin, dir, dist, |i| {
+            !bounded && self.is_boundary(i)
+        })
+    }
+
     /// The medium intervals `[s0, s1]` along a ray up to `t_max` that starts in the
     /// medium or not (`inside`), stopping at the first surface; returns them with that
     /// surface (if any).

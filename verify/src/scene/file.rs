@@ -127,8 +127,8 @@ pub enum GeometryFile {
     Sphere {
         /// The centre.
         centre: [f64; 3],
-        /// The radius.
-        radius: Spanned<f64>,
+        /// The radius. (Plain values here: `Spanned` does not survive serde's flatten.)
+        radius: f64,
         /// Subdivision levels (default 3: 1280 triangles).
         #[serde(default)]
         subdivisions: Option<u32>,
@@ -136,7 +136,7 @@ pub enum GeometryFile {
     /// A Wavefront OBJ mesh, the path relative to the scene file.
     Obj {
         /// The mesh file.
-        path: Spanned<PathBuf>,
+        path: PathBuf,
     },
 }
 
@@ -215,12 +215,36 @@ pub fn parse(text: &str, file: &str) -> Result<SceneFile, SceneError> {
             .next()
             .unwrap_or("invalid scene")
             .to_string();
+        let field = e.span().and_then(|s| field_at(text, s.start));
         SceneError {
             file: file.to_string(),
             position,
-            field: None,
+            field,
             message,
         }
+    })
+}
+
+/// The dotted name (`table.key`) of the `key = value` line holding byte `offset`, with
+/// the nearest `[table]` or `[[table]]` header above it; `None` off such a line.
+fn field_at(text: &str, offset: usize) -> Option<String> {
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let key = line.split_once('=')?.0.trim();
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
     })
 }
 

@@ -164,7 +164,7 @@ pub(super) fn build(
             boundary: is_boundary,
         });
         let first = triangles.len();
-        let corners = tessellate(&shape.geometry, text, file, &label, path)?;
+        let corners = tessellate(&shape.geometry, file, &label, path)?;
         for [p0, p1, p2] in corners {
             let (e1, e2) = (p1 - p0, p2 - p0);
             let n = e1.cross(e2);
@@ -293,7 +293,6 @@ fn check_intensity(
 /// The triangles of a shape, as corner triples.
 fn tessellate(
     g: &GeometryFile,
-    text: &str,
     file: &str,
     label: &str,
     scene_path: Option<&Path>,
@@ -330,13 +329,11 @@ fn tessellate(
             radius,
             subdivisions,
         } => {
-            let r = *radius.get_ref();
+            let r = *radius;
             if !(r > 0.0 && r.is_finite()) {
-                return Err(field_error(
-                    text,
+                return Err(shape_error(
                     file,
                     &format!("{label}.radius"),
-                    radius,
                     format!("must be > 0, got {r}"),
                 ));
             }
@@ -346,13 +343,11 @@ fn tessellate(
                 .collect()
         }
         GeometryFile::Obj { path } => {
-            let full = resolve(scene_path, path.get_ref());
+            let full = resolve(scene_path, path);
             if !full.is_file() {
-                return Err(field_error(
-                    text,
+                return Err(shape_error(
                     file,
                     &format!("{label}.path"),
-                    path,
                     format!("mesh not found: {}", full.display()),
                 ));
             }
@@ -362,11 +357,9 @@ fn tessellate(
                 ..Default::default()
             };
             let (models, _) = tobj::load_obj(&full, &opts).map_err(|e| {
-                field_error(
-                    text,
+                shape_error(
                     file,
                     &format!("{label}.path"),
-                    path,
                     format!("cannot load mesh {}: {e}", full.display()),
                 )
             })?;
@@ -444,4 +437,15 @@ fn icosphere(levels: u32) -> Vec<[DVec3; 3]> {
             .collect();
     }
     tris
+}
+
+/// An error in a shape's geometry, named by field (the line is not known: serde's
+/// flatten, which the shape table uses, does not keep spans).
+fn shape_error(file: &str, field: &str, message: String) -> SceneError {
+    SceneError {
+        file: file.to_string(),
+        position: None,
+        field: Some(field.to_string()),
+        message,
+    }
 }
