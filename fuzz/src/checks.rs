@@ -2476,18 +2476,23 @@ fn check_plane_query<C: Debug>(
 ) {
     let (o, w, t) = qr;
     let wb = pe.b.dir;
+    // The frame rebuilds its edges from the normal and dual vectors, which carry
+    // ε / sin (the documented accuracy of a near-degenerate plane's normal): a fuzz
+    // case with sin = 1e-11 had the shadow ray 1.2e-6 off w_b and its length off alike.
+    let sin = PlaneFrame::new(pe.a.dir * pe.a.length, wb * pe.b.length).sin;
+    let dir_tol = FUZZ_COORD_ULPS * EPS * (1.0 + 1.0 / sin);
     assert!(
         o.is_finite()
             && w.is_finite()
             && t.is_finite()
             && t >= 0.0
-            && t <= pe.b.length * (1.0 + 4.0 * EPS),
+            && t <= pe.b.length * (1.0 + dir_tol),
         "{what}: shadow ray ({}, {}, {t:?}) not finite or longer than edge b\n{case:?}",
         lit(o),
         lit(w)
     );
     assert!(
-        (w - wb).length() <= FUZZ_COORD_ULPS * EPS,
+        (w - wb).length() <= dir_tol,
         "{what}: shadow ray direction {} is not w_b = {}\n{case:?}",
         lit(w),
         lit(wb)
@@ -2556,7 +2561,14 @@ pub fn check_qb0d(case: &PlaneEstCase) {
             if iso
                 && case.vis.answer(0)
                 && f.in_range()
-                && factors_ok(&[case.medium.sigma_s, case.weight, 1.0 / j, t])
+                && factors_ok(&[
+                    case.medium.sigma_s,
+                    case.weight,
+                    1.0 / j,
+                    t,
+                    case.a.decay * case.a.length,
+                    case.b.decay * case.b.length,
+                ])
             {
                 panic!("qb0d refused the hit {h:?} (Jacobian {j:e}, throughput {t:e})\n{case:?}");
             }
