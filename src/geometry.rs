@@ -757,11 +757,14 @@ pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalCho
         return None;
     }
     let half = crate::math::sqrt(disc);
+    // Refer the chord to the segment point nearest the foot, so that a segment far
+    // shorter than its distance to the foot keeps its own length exactly.
+    let s_near = s_ref.clamp(seg.s_min, seg.s_max);
     let radial = Affine {
-        at0: 0.0,
+        at0: s_near - s_ref,
         rate: 1.0,
     };
-    seg.clip(s_ref, &[(radial, -half, half)])
+    seg.clip(s_near, &[(radial, -half, half)])
 }
 
 /// The chord of `seg` through the finite cylinder of radius `r` around the beam
