@@ -406,6 +406,42 @@ fn pb3d_short_segment_far_local_reference() {
     );
 }
 
+/// `cylinder_chord` on bcc89e9 refers the segment to the axis' centre
+/// `origin + w L/2`, so the radial offset carries `ε L/2` of rounding: for a long beam
+/// (`L/r > 1/ε`) the chord is wrong. Found by the 120-second rerun of `cylinder_chord`
+/// (582 crashes; the ones examined have `L/r` above 1e16 or tiny radii next to unit
+/// offsets), minimised as `fuzz/regressions/cylinder_chord/long-axis-centre-reference`
+/// (there with the axis origin `(7.8e-308, 44, 6.6e-96)`). Axis through `(0, 44, 0)` along `(0, −1, 1)/√2`,
+/// length 3.7e19, radius 0.83; the point `(0.175, 0, 0)`. By hand `q = (0.175, −44, 0)`,
+/// `q·w = 31.11` (inside the axial range), `q⊥ = (0.175, −22, −22)`, `|q⊥| = 31.1 > r`:
+/// outside. Observed: `Some([0, 0])`.
+#[test]
+fn cylinder_chord_long_axis_centre_reference() {
+    let w = DVec3::new(0.0, -0.7071067811865475, 0.7071067811865475);
+    let seg = Segment::new(
+        DVec3::new(0.17510986328125, 0.0, 0.0),
+        DVec3::new(
+            -0.5773502691896258,
+            -0.5773502691896258,
+            -0.5773502691896258,
+        ),
+        0.0,
+        0.0,
+    )
+    .unwrap();
+    let chord = cylinder_chord(
+        &seg,
+        DVec3::new(0.0, 44.0, 0.0),
+        w,
+        3.689348817104142e19,
+        0.8274383544921875,
+    );
+    assert_eq!(
+        chord, None,
+        "the point is 31 from the axis of a cylinder of radius 0.83"
+    );
+}
+
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------
