@@ -798,9 +798,9 @@ pub fn cylinder_chord(
     {
         return None;
     }
-    let half_axis = w * (0.5 * length);
-    let (s_ref, h) = seg.local_frame(origin + half_axis);
-    let h = h + half_axis; // the offset from the axis origin, in σ = s − s_ref
+    // The offset from the axis origin at the segment point nearest it (clamped into the
+    // segment, so that a long axis is resolved where the segment is).
+    let (s_ref, h) = seg.local_frame_clamped(origin);
     let axial = Affine::along(seg, h, w);
     let q_perp = h - w * axial.at0;
     let w_perp = seg.dir - w * axial.rate;
