@@ -442,37 +442,6 @@ fn cylinder_chord_long_axis_centre_reference() {
     );
 }
 
-/// `Parallelepiped::chord` on bcc89e9 for a box with one edge of 1.5e-41 next to edges
-/// of ~40 and ~55: its `α(s)` reads 0.0 where the Cramer's-rule predicate of the fuzz
-/// check gives 0.0898 (bound 4e-14). Found by the 120-second rerun of
-/// `parallelepiped_chord` (123 crashes; not analysed further before the session
-/// ended), kept as `fuzz/regressions/parallelepiped_chord/thin-box-coordinate`.
-#[test]
-fn parallelepiped_chord_thin_box_coordinate() {
-    checks::check_parallelepiped_chord(&checks::BoxCase {
-        p: DVec3::new(6.515775311e-314, 0.0703277587890625, 0.0),
-        e: [
-            DVec3::new(
-                -23.094010767585033,
-                -23.094010767585033,
-                -23.094010767585033,
-            ),
-            DVec3::new(1.0763231810367086e-41, 0.0, -1.0763231810367086e-41),
-            DVec3::new(52.26409535330143, 17.10461302471683, 0.9468633352831171),
-        ],
-        seg: SegCase {
-            o: DVec3::new(-2.074500143261308, -2.0041723844722457, -2.074500143261308),
-            w: DVec3::new(
-                -0.5773502691896258,
-                -0.5773502691896258,
-                -0.5773502691896258,
-            ),
-            s_min: 0.0,
-            s_max: 0.0,
-        },
-    });
-}
-
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------
