@@ -578,6 +578,18 @@ impl Parallelepiped {
         self.edges
     }
 
+    /// The eight corners `p + i a + j b + k d`, `i, j, k ∈ {0, 1}` (bit 0 of the index
+    /// selects `a`, bit 1 `b`, bit 2 `d`): what a renderer bounds the box by.
+    #[inline]
+    #[must_use]
+    pub fn corners(&self) -> [DVec3; 8] {
+        let [a, b, d] = self.edges;
+        core::array::from_fn(|k| {
+            let bit = |i: usize| ((k >> i) & 1) as f64;
+            self.origin + a * bit(0) + b * bit(1) + d * bit(2)
+        })
+    }
+
     /// The volume `|det[a, b, d]|` (to an ulp: the frame stores the reciprocal).
     #[inline]
     #[must_use]

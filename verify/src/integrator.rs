@@ -230,17 +230,7 @@ impl Primitives {
             }),
             plane_groups: map.planes.groups,
             volumes: PrimitiveIndex::build(map.volumes, |v| {
-                let f = v.prim.frame();
-                let [a, b, d] = f.edges();
-                let p = f.origin();
-                let corners: Vec<DVec3> = (0..8)
-                    .map(|k| {
-                        p + a * f64::from(k & 1)
-                            + b * f64::from((k >> 1) & 1)
-                            + d * f64::from((k >> 2) & 1)
-                    })
-                    .collect();
-                photon::bounds(&corners)
+                photon::bounds(&v.prim.frame().corners())
             }),
             stats: map.stats,
         }
@@ -294,19 +284,8 @@ impl Primitives {
             let near = gap - hp - 1e-9 * (gap + (c - p).length());
             (v, near)
         });
-        self.volumes.prepare_camera_grid(proj, |v| {
-            let f = v.prim.frame();
-            let [a, b, d] = f.edges();
-            let p = f.origin();
-            let corners = (0..8)
-                .map(|k| {
-                    p + a * f64::from(k & 1)
-                        + b * f64::from((k >> 1) & 1)
-                        + d * f64::from((k >> 2) & 1)
-                })
-                .collect();
-            (corners, 0.0)
-        });
+        self.volumes
+            .prepare_camera_grid(proj, |v| (v.prim.frame().corners().to_vec(), 0.0));
     }
 
     /// Counts by kind: points, beams, planes, volumes.

@@ -196,6 +196,18 @@ pub struct TraceStats {
     pub visibility_free: u64,
 }
 
+impl TraceStats {
+    /// Adds another set of counts to these.
+    pub fn add(&mut self, o: &TraceStats) {
+        self.paths += o.paths;
+        self.segments += o.segments;
+        self.plane_fallbacks += o.plane_fallbacks;
+        self.volume_fallbacks += o.volume_fallbacks;
+        self.planes_and_volumes += o.planes_and_volumes;
+        self.visibility_free += o.visibility_free;
+    }
+}
+
 /// The settings of photon tracing.
 #[derive(Clone, Copy, Debug)]
 pub struct TraceSettings {
@@ -246,13 +258,7 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
         map.beams.extend(part.beams);
         map.traced_planes.extend(part.traced_planes);
         map.volumes.extend(part.volumes);
-        let s = &mut map.stats;
-        s.paths += part.stats.paths;
-        s.segments += part.stats.segments;
-        s.plane_fallbacks += part.stats.plane_fallbacks;
-        s.volume_fallbacks += part.stats.volume_fallbacks;
-        s.planes_and_volumes += part.stats.planes_and_volumes;
-        s.visibility_free += part.stats.visibility_free;
+        map.stats.add(&part.stats);
     }
     let rescale = |p: &mut [f32; 3]| p.iter_mut().for_each(|c| *c = (*c as f64 * scale) as f32);
     map.points.iter_mut().for_each(|p| rescale(&mut p.power));
@@ -564,15 +570,7 @@ fn emit_volume(
     );
     match PhotonVolume::new(seg.start, ea, eb, ed, 1.0) {
         Some(volume) => {
-            let (a, bv, dv) = (seg.dir * seg.length, b.dir * b.length, d.dir * d.length);
-            let corners: Vec<DVec3> = (0..8)
-                .map(|k| {
-                    seg.start
-                        + a * f64::from(k & 1)
-                        + bv * f64::from((k >> 1) & 1)
-                        + dv * f64::from((k >> 2) & 1)
-                })
-                .collect();
+            let corners = volume.frame().corners();
             let (lo, hi) = bounds(&corners);
             let needs_visibility = scene.bvh.touches(lo, hi);
             map.stats.planes_and_volumes += 1;

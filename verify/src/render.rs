@@ -246,12 +246,7 @@ fn primitive_budget_message(n: u64, max: u64) -> String {
 }
 
 fn accumulate(t: &mut PassStats, s: &PassStats) {
-    t.trace.paths += s.trace.paths;
-    t.trace.segments += s.trace.segments;
-    t.trace.plane_fallbacks += s.trace.plane_fallbacks;
-    t.trace.volume_fallbacks += s.trace.volume_fallbacks;
-    t.trace.planes_and_volumes += s.trace.planes_and_volumes;
-    t.trace.visibility_free += s.trace.visibility_free;
+    t.trace.add(&s.trace);
     t.segments += s.segments;
     t.evaluations += s.evaluations;
     t.shadow_rays += s.shadow_rays;
