@@ -613,7 +613,10 @@ impl Parallelepiped {
     /// `c_i = v` exactly, and the other two are that face's own plane coordinates,
     /// `c_j = −[q, w_c, e_k] / (w_c·n_i)` and `c_k = [q, w_c, e_j] / (w_c·n_i)` with
     /// `q = y − p − v e_i` for a point `y` of the line (the triple products do not
-    /// depend on which); the rates are `(w_c·n_m)/det`.
+    /// depend on which); the rates are `(w_c·n_m)/det`. A pair whose `w_c·n_m` is
+    /// within its rounding bound (`16 ε |e_j|_∞ |e_k|_∞`, a segment parallel to it) is
+    /// never chosen, and a coordinate whose face formula is less accurate than Cramer's
+    /// rule (a segment grazing the chosen faces) is read by Cramer's rule instead.
     ///
     /// # Numerics
     ///
@@ -688,9 +691,25 @@ impl Parallelepiped {
         // coordinates are small there and their subtraction from the face values costs
         // ε ℓ_m; a large |cos θ_m| (to a factor √3: the max-norm of n_m) makes the
         // crossing's parameter, whose error shifts the whole chord, accurate.
+        //
+        // A rate at the level of its own rounding is no crossing at all: `n_m` is formed
+        // with an error of about `ε |e_j| |e_k|`, so a segment parallel to the pair
+        // (`w·n_m = 0` exactly) reads `w·n_m` of that size, and the face formulas below
+        // are then 0/0 (noise over noise: a point on the box's edge line read `α = 0`
+        // for 0.0898, a fuzz finding). Such a pair is never chosen. The bound is the
+        // worst case `16 ε |e_j|_∞ |e_k|_∞` of the cross and dot products; some pair
+        // always clears it, since `Σ_m (w·n_m) e_m = det · w` gives a pair with
+        // `|w·n_m| ≥ D |e_j| |e_k| / 3` where `D > DEGENERACY_THRESHOLD ≫ 48 ε` is the
+        // normalised determinant.
+        let inf_norms = self.edges.map(|e| e.abs().max_element());
         let score = [0, 1, 2].map(|m| {
             let r = rates[m].abs();
-            r * (r / normals[m].abs().max_element())
+            let noise = 16.0 * f64::EPSILON * inf_norms[(m + 1) % 3] * inf_norms[(m + 2) % 3];
+            if r > noise {
+                r * (r / normals[m].abs().max_element())
+            } else {
+                0.0
+            }
         });
         let i = if score[1] > score[0] {
             if score[2] > score[1] { 2 } else { 1 }
@@ -711,9 +730,28 @@ impl Parallelepiped {
         let inv = 1.0 / rates[i];
         let sigma = -q.dot(normals[i]) * inv;
         let m = q.cross(w);
+        // The face formulas project the point's rounding (ε |q|, normal to the face)
+        // along `w` into the face, which multiplies it by `1/cos θ_i`: a segment grazing
+        // the thin pair's faces of a box that is thin in one edge only lost 1e-11 of
+        // `α` (a fuzz finding) where Cramer's rule, `(y − p)·n_m / det`, errs by
+        // `ε |q| |n_m| / |det|`, a few ulp for the two coordinates along the box's
+        // long edges. So each coordinate takes the route of the smaller bound: the face
+        // formula for `c_j` errs by `ε |q| |e_k| / |w·n_i|`, Cramer's by
+        // `ε |q| |n_j| / |det|` (max-norms; either route is exact in exact arithmetic).
+        let inv_slab = (rates[i] * self.inv_det).abs();
+        let face = |c: usize, e: usize| inf_norms[e] <= normals[c].abs().max_element() * inv_slab;
+        let cramer = |c: usize| (h.dot(normals[c]) + sigma * rates[c]) * self.inv_det;
         let mut at0 = [v; 3];
-        at0[j] = -m.dot(self.edges[k]) * inv;
-        at0[k] = m.dot(self.edges[j]) * inv;
+        at0[j] = if face(j, k) {
+            -m.dot(self.edges[k]) * inv
+        } else {
+            cramer(j)
+        };
+        at0[k] = if face(k, j) {
+            m.dot(self.edges[j]) * inv
+        } else {
+            cramer(k)
+        };
         let finite = sigma.is_finite() && at0.iter().all(|c| c.is_finite());
         finite.then(|| {
             (

@@ -442,6 +442,77 @@ fn cylinder_chord_long_axis_centre_reference() {
     );
 }
 
+/// `Parallelepiped::chord` on bcc89e9 for a box with one edge of 1.5e-41 next to edges
+/// of ~40 and ~55: its `α(s)` reads 0.0 where the Cramer's-rule predicate of the fuzz
+/// check gives 0.0898 (bound 4e-14). Found by the 120-second rerun of
+/// `parallelepiped_chord`, kept as
+/// `fuzz/regressions/parallelepiped_chord/thin-box-coordinate`. The segment's
+/// direction is exactly parallel to `a`, so `w·(d×a)` is rounding noise (5.7e-14 for
+/// a bound of 4e-12); the chord took that pair's "crossing" (0/noise) and read the
+/// other coordinates off face formulas that are 0/0 there. Fixed: a pair whose rate
+/// is below its rounding bound is never chosen (99 of the 124 artifacts were this
+/// class; the other 25 are `parallelepiped_chord_grazing_thin_pair`).
+#[test]
+fn parallelepiped_chord_thin_box_coordinate() {
+    checks::check_parallelepiped_chord(&checks::BoxCase {
+        p: DVec3::new(6.515775311e-314, 0.0703277587890625, 0.0),
+        e: [
+            DVec3::new(
+                -23.094010767585033,
+                -23.094010767585033,
+                -23.094010767585033,
+            ),
+            DVec3::new(1.0763231810367086e-41, 0.0, -1.0763231810367086e-41),
+            DVec3::new(52.26409535330143, 17.10461302471683, 0.9468633352831171),
+        ],
+        seg: SegCase {
+            o: DVec3::new(-2.074500143261308, -2.0041723844722457, -2.074500143261308),
+            w: DVec3::new(
+                -0.5773502691896258,
+                -0.5773502691896258,
+                -0.5773502691896258,
+            ),
+            s_min: 0.0,
+            s_max: 0.0,
+        },
+    });
+}
+
+/// `Parallelepiped::chord` on 1e39c24 for a box thin in `b` (1.5e-54 beside edges of
+/// 57 and 0.88), crossed by a segment that grazes the thin pair's faces (its direction
+/// is the diagonal of `a` tilted by ~4e-6): the face formulas read `α` there with error
+/// `ε |q| |d| / |w·(d×a)|`, 8e-12, where the Cramer's-rule predicate of the fuzz check
+/// (error a few ulp, since `α`'s dual vector is short) gives 0.87841796875 (bound
+/// 1.7e-13). Minimised from one of the 25 crashes of this class among the 124 artifacts
+/// of the 120-second rerun on bcc89e9; kept as
+/// `fuzz/regressions/parallelepiped_chord/grazing-thin-pair`. Fixed by taking, per
+/// coordinate, the route (face formula or Cramer) of the smaller error bound.
+#[test]
+fn parallelepiped_chord_grazing_thin_pair() {
+    checks::check_parallelepiped_chord(&checks::BoxCase {
+        p: DVec3::new(0.0, 0.9015655517578125, 0.926055908203125),
+        e: [
+            DVec3::new(
+                -32.908965343808674,
+                -32.908965343808674,
+                -32.908965343808674,
+            ),
+            DVec3::new(0.0, 0.0, -1.4649999999999997e-54),
+            DVec3::new(0.0, -0.6211353024192378, -0.6211353024192378),
+        ],
+        seg: SegCase {
+            o: DVec3::new(-28.90782649097256, -28.006260939214748, -27.981770582769435),
+            w: DVec3::new(
+                -0.5773472606285457,
+                -0.5773510753258113,
+                -0.5773524716019183,
+            ),
+            s_min: 0.0,
+            s_max: 0.0,
+        },
+    });
+}
+
 // ------------------------------------------------------------------------------------
 // Check bugs the fuzzer found (the check was corrected; these pin the correction)
 // ------------------------------------------------------------------------------------
