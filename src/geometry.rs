@@ -114,40 +114,107 @@ impl Segment {
         (x - self.origin).dot(self.dir)
     }
 
-    /// Clips the segment's range with the constraints `lo ≤ c(σ) ≤ hi` on coordinates
-    /// affine in the local parameter `σ = s − s_ref`, returning the chord where they all
-    /// hold, in `σ` and in `s`.
+    /// Clips the segment's range with the constraints `|c(σ) − m| ≤ w` (`w ≥ 0`, and
+    /// `m ± w` exact: the bounds `m − w`, `m + w` themselves) on coordinates affine in
+    /// the local parameter `σ = s − s_ref`, returning the chord where they all hold, in
+    /// `σ` and in `s`.
+    ///
+    /// Straight-line on the common path: per constraint a reciprocal, the two
+    /// crossings, and `maxsd`/`minsd`, with no data-dependent branch; one emptiness
+    /// test at the end. A rate whose reciprocal is not finite (a coordinate constant
+    /// along the segment, to f64 range) takes a branch that a segment crossing the
+    /// faces never takes, and is all or nothing. A NaN offset (an overflowed input
+    /// offset) gives `None`.
     #[inline(always)]
-    fn clip(&self, s_ref: f64, constraints: &[(Affine, f64, f64)]) -> Option<LocalChord> {
-        let (mut lo_s, mut hi_s) = (self.s_min - s_ref, self.s_max - s_ref);
-        // Whether each end is still the segment's own (then it is s_min or s_max exactly).
-        let (mut lo_seg, mut hi_seg) = (true, true);
-        for &(c, lo, hi) in constraints {
+    fn clip<const N: usize>(
+        &self,
+        s_ref: f64,
+        constraints: [(Affine, f64, f64); N],
+    ) -> Option<LocalChord> {
+        let inv = constraints.map(|(c, _, _)| 1.0 / c.rate);
+        // One test for the whole set: a NaN or infinite reciprocal or offset makes the
+        // sum non-finite (so may two infinite offsets of opposite signs, which the
+        // careful path then sorts out).
+        let check = inv
+            .iter()
+            .zip(&constraints)
+            .fold(0.0, |acc, (i, (c, _, _))| acc + i + c.at0);
+        if !(check.abs() < f64::INFINITY) {
+            return self.clip_careful(s_ref, constraints);
+        }
+        let (first, last) = (self.s_min - s_ref, self.s_max - s_ref);
+        let (mut lo_s, mut hi_s) = (first, last);
+        for ((c, m, w), inv) in constraints.into_iter().zip(inv) {
+            // The bound crossed first is `m − w` for a growing coordinate, else `m + w`:
+            // picked by the sign of `inv` without a select, by copying it onto the
+            // half-width. No NaN: `inv` and `at0` are finite, `inv` non-zero.
+            let w = w.copysign(inv);
+            let near = (m - w - c.at0) * inv;
+            let far = (m + w - c.at0) * inv;
+            lo_s = crate::math::max_or_second(near, lo_s);
+            hi_s = crate::math::min_or_second(far, hi_s);
+        }
+        self.local_chord(s_ref, first, last, lo_s, hi_s)
+    }
+
+    /// [`clip`](Self::clip) for constraints with a non-finite reciprocal rate or
+    /// offset: a coordinate constant along the segment (to f64 range) is all or
+    /// nothing, a NaN offset gives `None`, an infinite one (with a finite rate) an
+    /// empty chord.
+    #[cold]
+    #[inline(never)]
+    fn clip_careful<const N: usize>(
+        &self,
+        s_ref: f64,
+        constraints: [(Affine, f64, f64); N],
+    ) -> Option<LocalChord> {
+        let (first, last) = (self.s_min - s_ref, self.s_max - s_ref);
+        let (mut lo_s, mut hi_s) = (first, last);
+        for (c, m, w) in constraints {
             let inv = 1.0 / c.rate;
-            if inv.is_finite() {
-                let (a, b) = ((lo - c.at0) * inv, (hi - c.at0) * inv);
-                let (a, b) = if a <= b { (a, b) } else { (b, a) };
-                if a > lo_s {
-                    (lo_s, lo_seg) = (a, false);
-                }
-                if b < hi_s {
-                    (hi_s, hi_seg) = (b, false);
-                }
-            } else if !(lo <= c.at0 && c.at0 <= hi) {
-                // Constant along the segment (to f64 range): all or nothing.
+            if c.at0.is_nan() {
+                return None;
+            } else if inv.is_finite() {
+                let w = w.copysign(inv);
+                let near = (m - w - c.at0) * inv;
+                let far = (m + w - c.at0) * inv;
+                lo_s = crate::math::max_or_second(near, lo_s);
+                hi_s = crate::math::min_or_second(far, hi_s);
+            } else if !(m - w <= c.at0 && c.at0 <= m + w) {
                 return None;
             }
         }
+        self.local_chord(s_ref, first, last, lo_s, hi_s)
+    }
+
+    /// The chord `[lo_s, hi_s]` in `σ` if not empty, an end still at the segment's own
+    /// parameter (`first` or `last`) being `s_min` or `s_max` exactly.
+    #[inline(always)]
+    fn local_chord(
+        &self,
+        s_ref: f64,
+        first: f64,
+        last: f64,
+        lo_s: f64,
+        hi_s: f64,
+    ) -> Option<LocalChord> {
         (lo_s <= hi_s).then(|| {
             let mut chord = LocalChord::new(self, s_ref, lo_s, hi_s);
-            if lo_seg {
+            if lo_s == first {
                 chord.global.s_minus = self.s_min;
             }
-            if hi_seg {
+            if hi_s == last {
                 chord.global.s_plus = self.s_max;
             }
             chord
         })
+    }
+
+    /// `s` moved into `[s_min, s_max]`, as two selects (`maxsd`, `minsd`); NaN gives
+    /// `s_max`. (`f64::clamp` also asserts `s_min ≤ s_max`, which `new` guarantees.)
+    #[inline(always)]
+    fn clamp(&self, s: f64) -> f64 {
+        crate::math::min_or_second(crate::math::max_or_second(s, self.s_min), self.s_max)
     }
 
     /// The local frame of a primitive at `centre`: the parameter `s_ref` of the foot of
@@ -160,7 +227,7 @@ impl Segment {
         // a primitive far larger than the segment (a plane swept along a 1e40 free
         // flight) must be referred to the part of it near the segment.
         let q = self.origin - anchor;
-        let s_ref = (-q.dot(self.dir)).clamp(self.s_min, self.s_max);
+        let s_ref = self.clamp(-q.dot(self.dir));
         (s_ref, q + self.dir * s_ref)
     }
 
@@ -192,8 +259,8 @@ impl LocalChord {
     fn new(seg: &Segment, s_ref: f64, lo: f64, hi: f64) -> Self {
         // Clamped, since s_ref + (s_min − s_ref) may round past s_min.
         let global = Chord {
-            s_minus: (s_ref + lo).clamp(seg.s_min, seg.s_max),
-            s_plus: (s_ref + hi).clamp(seg.s_min, seg.s_max),
+            s_minus: seg.clamp(s_ref + lo),
+            s_plus: seg.clamp(s_ref + hi),
         };
         Self {
             s_ref,
@@ -470,7 +537,7 @@ impl Parallelogram {
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
-        if !(r > 0.0 && r.is_finite()) {
+        if !crate::math::is_positive_finite(r) {
             return None;
         }
         let (s_ref, h) = seg.local_frame_clamped(self.origin);
@@ -478,7 +545,7 @@ impl Parallelogram {
         let (alpha, beta) = self.local_coordinates(seg, h);
         let local = seg.clip(
             s_ref,
-            &[(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
+            [(height, 0.0, r), (alpha, 0.5, 0.5), (beta, 0.5, 0.5)],
         )?;
         Some(SlabChord {
             chord: local.global,
@@ -663,7 +730,7 @@ impl Parallelepiped {
         let [ca, cb, cd] = local_coords;
         let local = seg.clip(
             s_ref + sigma,
-            &[(ca, 0.0, 1.0), (cb, 0.0, 1.0), (cd, 0.0, 1.0)],
+            [(ca, 0.5, 0.5), (cb, 0.5, 0.5), (cd, 0.5, 0.5)],
         )?;
         Some(BoxChord {
             chord: local.global,
@@ -702,11 +769,12 @@ impl Parallelepiped {
         // `|w·n_m| ≥ D |e_j| |e_k| / 3` where `D > DEGENERACY_THRESHOLD ≫ 48 ε` is the
         // normalised determinant.
         let inf_norms = self.edges.map(|e| e.abs().max_element());
+        let normal_norms = normals.map(|n| n.abs().max_element());
         let score = [0, 1, 2].map(|m| {
             let r = rates[m].abs();
             let noise = 16.0 * f64::EPSILON * inf_norms[(m + 1) % 3] * inf_norms[(m + 2) % 3];
             if r > noise {
-                r * (r / normals[m].abs().max_element())
+                r * (r / normal_norms[m])
             } else {
                 0.0
             }
@@ -739,7 +807,7 @@ impl Parallelepiped {
         // formula for `c_j` errs by `ε |q| |e_k| / |w·n_i|`, Cramer's by
         // `ε |q| |n_j| / |det|` (max-norms; either route is exact in exact arithmetic).
         let inv_slab = (rates[i] * self.inv_det).abs();
-        let face = |c: usize, e: usize| inf_norms[e] <= normals[c].abs().max_element() * inv_slab;
+        let face = |c: usize, e: usize| inf_norms[e] <= normal_norms[c] * inv_slab;
         let cramer = |c: usize| (h.dot(normals[c]) + sigma * rates[c]) * self.inv_det;
         let mut at0 = [v; 3];
         at0[j] = if face(j, k) {
@@ -814,7 +882,7 @@ pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalCho
         at0: s_near - s_ref,
         rate: 1.0,
     };
-    seg.clip(s_near, &[(radial, -half, half)])
+    seg.clip(s_near, [(radial, 0.0, half)])
 }
 
 /// The chord of `seg` through the finite cylinder of radius `r` around the beam
@@ -860,7 +928,8 @@ pub fn cylinder_chord(
         // subnormal: the radial distance is taken as constant (it changes by less than
         // 1.5e-154 of the segment's length).
         return if q_perp.length_squared() <= r * r {
-            seg.clip(s_ref, &[(axial, 0.0, length)]).map(|c| c.global)
+            seg.clip(s_ref, [(axial, 0.5 * length, 0.5 * length)])
+                .map(|c| c.global)
         } else {
             None
         };
@@ -877,8 +946,11 @@ pub fn cylinder_chord(
         at0: -sigma_c,
         rate: 1.0,
     };
-    seg.clip(s_ref, &[(radial, -half, half), (axial, 0.0, length)])
-        .map(|c| c.global)
+    seg.clip(
+        s_ref,
+        [(radial, 0.0, half), (axial, 0.5 * length, 0.5 * length)],
+    )
+    .map(|c| c.global)
 }
 
 /// Closest approach of a segment's line and a beam's line `x_b + t w_b`.

@@ -62,6 +62,52 @@ pub fn one_minus_exp_over_x(x: f64) -> f64 {
     if x == 0.0 { 1.0 } else { -expm1(-x) / x }
 }
 
+/// `0 < x < ∞` (false for NaN), as one integer comparison of the bits: the positive
+/// finite non-zero doubles are exactly the bit patterns `1 ..= f64::MAX.to_bits()`.
+/// (LLVM turns `x > 0.0 && x < INFINITY` into a class test of about 18 instructions.)
+#[inline(always)]
+pub fn is_positive_finite(x: f64) -> bool {
+    x.to_bits().wrapping_sub(1) < f64::MAX.to_bits()
+}
+
+/// `if a > b { a } else { b }`: `b` when either is NaN. One `maxsd` on x86-64 (LLVM
+/// otherwise packs neighbouring selects into masked vector blends, several times the
+/// instructions, under SSE2).
+#[inline(always)]
+pub fn max_or_second(a: f64, b: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_max_sd, _mm_set_sd};
+        // SAFETY: SSE2 is part of the x86-64 baseline; no memory is touched.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(a), _mm_set_sd(b)))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if a > b { a } else { b }
+    }
+}
+
+/// `if a < b { a } else { b }`: `b` when either is NaN. One `minsd` on x86-64.
+#[inline(always)]
+pub fn min_or_second(a: f64, b: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_min_sd, _mm_set_sd};
+        // SAFETY: SSE2 is part of the x86-64 baseline; no memory is touched.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(a), _mm_set_sd(b)))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if a < b { a } else { b }
+    }
+}
+
 /// Whether `u` is a valid uniform number, in `[0, 1)`.
 #[inline]
 pub fn is_unit_interval(u: f64) -> bool {
