@@ -24,7 +24,7 @@ use crate::photon::{
 use crate::query::{PrimitiveIndex, Projection, tile_of};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
-use crate::transport::sample_light;
+use crate::transport::{area_light_pdf, sample_light};
 
 /// An estimator, by its command-line name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -789,7 +789,10 @@ fn trace_from<P: Phase>(
                         scene.shadow_transmittance(x, ls.dir, ls.dist, inside, [None, ls.triangle]);
                     if tr > 0.0 {
                         let f = medium.phase().eval(ls.dir.dot(w_c)).unwrap_or(0.0);
-                        l += throughput * ls.weight * (tr * f);
+                        // Area lights are also reached by phase sampling (below): the
+                        // balance heuristic bounds what a vertex next to the light adds.
+                        let w = ls.pdf.map_or(1.0, |pl| pl / (pl + f));
+                        l += throughput * ls.weight * (tr * f * w);
                     }
                 }
                 let Some(wn) = medium.phase().sample(w_c, rng.pair()) else {
@@ -838,6 +841,7 @@ fn trace_from<P: Phase>(
             throughput /= q;
         }
         // Find the next vertex, passing medium boundaries.
+        let from = (matches!(vertex, Vertex::Medium) && settings.orders.contains(m)).then_some(x);
         let mut skip = skip;
         let next = loop {
             let hit = scene.first_hit(x, wn, f64::INFINITY, skip);
@@ -857,6 +861,19 @@ fn trace_from<P: Phase>(
             }
             break Some(Vertex::Surface(h.triangle));
         };
+        // Phase sampling from a medium vertex that reached an area light: its share of
+        // the balance heuristic with next-event estimation.
+        if let (Some(p), Some(Vertex::Surface(tri))) = (from, next) {
+            let t = &scene.triangles[tri as usize];
+            let e = scene.materials[t.material as usize].emission;
+            if e != DVec3::ZERO && t.normal.dot(wn) < 0.0 {
+                let pp = medium.phase().eval(wn.dot(w_c)).unwrap_or(0.0);
+                let pl = area_light_pdf(scene, p, tri, x);
+                if pp > 0.0 {
+                    l += throughput * e * (pp / (pp + pl));
+                }
+            }
+        }
         match next {
             None => break,
             Some(Vertex::Medium) => {

@@ -216,6 +216,27 @@ pub struct LightSample {
     pub weight: DVec3,
     /// The emitting triangle, skipped by the shadow ray.
     pub triangle: Option<u32>,
+    /// The density of `dir` per steradian for an area light (`None` for point and spot
+    /// lights, which no other strategy can sample), for multiple importance sampling.
+    pub pdf: Option<f64>,
+}
+
+/// The density per steradian with which [`sample_light`] at `p` picks the direction to
+/// the point `q` of the emissive triangle `triangle`: its light's share of the power
+/// over its area, times `|q − p|² / cos θ_light` (0 on the back side).
+pub fn area_light_pdf(scene: &Scene, p: DVec3, triangle: u32, q: DVec3) -> f64 {
+    let t = &scene.triangles[triangle as usize];
+    let to_p = p - q;
+    let d2 = to_p.length_squared();
+    let cos = t.normal.dot(to_p) / d2.sqrt();
+    if !(cos > 0.0) {
+        return 0.0;
+    }
+    // An area light's power is π · area · mean(emission) (Scene::light_power), picked in
+    // proportion to power, then uniformly by area.
+    let e = scene.materials[t.material as usize].emission;
+    let per_area = std::f64::consts::PI * (e.x + e.y + e.z) / 3.0 / scene.total_power();
+    per_area * d2 / cos
 }
 
 /// Samples a light for next-event estimation at `p`: a light by power, then a point on
@@ -225,11 +246,12 @@ pub fn sample_light(scene: &Scene, p: DVec3, rng: &mut Rng) -> Option<LightSampl
     let lo = if i == 0 { 0.0 } else { scene.light_cdf[i - 1] };
     let p_light = (scene.light_cdf[i] - lo) / scene.total_power();
     let uv = rng.pair();
-    let (target, intensity, triangle) = match scene.lights[i] {
+    // The light's point, its intensity towards `p`, its triangle and (area, cos θ_light).
+    let (target, intensity, triangle, area_cos) = match scene.lights[i] {
         Light::Point {
             position,
             intensity,
-        } => (position, intensity, None),
+        } => (position, intensity, None, None),
         Light::Spot {
             position,
             axis,
@@ -240,7 +262,7 @@ pub fn sample_light(scene: &Scene, p: DVec3, rng: &mut Rng) -> Option<LightSampl
             if d.dot(axis) < cos_cone {
                 return None;
             }
-            (position, intensity, None)
+            (position, intensity, None, None)
         }
         Light::Area { triangle } => {
             let t = &scene.triangles[triangle as usize];
@@ -253,7 +275,12 @@ pub fn sample_light(scene: &Scene, p: DVec3, rng: &mut Rng) -> Option<LightSampl
             }
             let emission = scene.materials[t.material as usize].emission;
             // Radiance × cos_light × area: the intensity of the sampled patch.
-            (q, emission * (cos * t.area), Some(triangle))
+            (
+                q,
+                emission * (cos * t.area),
+                Some(triangle),
+                Some((t.area, cos)),
+            )
         }
     };
     let v = target - p;
@@ -267,5 +294,6 @@ pub fn sample_light(scene: &Scene, p: DVec3, rng: &mut Rng) -> Option<LightSampl
         dist,
         weight: intensity / (d2 * p_light),
         triangle,
+        pdf: area_cos.map(|(area, cos)| p_light / area * d2 / cos),
     })
 }
