@@ -19,6 +19,12 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Error against run time: every estimator at equal time against a path-traced
+    /// reference, written as an HTML/Markdown report with plots, images and a CSV.
+    Report(crate::report::ReportArgs),
+    /// Render path-traced references for `report` (the shipped ones live in
+    /// verify/references).
+    Reference(crate::report::ReferenceArgs),
     /// Render a scene with one estimator: linear EXR, tone-mapped PNG, JSON sidecar.
     Render(crate::commands::RenderArgs),
     /// Radiance along one ray, with its standard error from independent passes (JSON).
@@ -62,6 +68,10 @@ pub fn run(cli: Cli) -> ExitCode {
         }
     };
     match cli.command {
+        Command::Report(args) => done(crate::report::report(args).map(|index| {
+            eprintln!("report written: {}", index.display());
+        })),
+        Command::Reference(args) => done(crate::report::references(args).map(|_| ())),
         Command::Render(args) => done(crate::commands::render(args)),
         Command::Probe(args) => done(crate::commands::probe(args)),
         Command::Scenes => {

@@ -99,12 +99,38 @@ pub struct Summary {
     pub segment_queries_per_second: f64,
 }
 
+/// The running state of a render after a pass, shown to an observer.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress<'a> {
+    /// Passes completed.
+    pub passes: u64,
+    /// Seconds since the first pass started.
+    pub seconds: f64,
+    /// Per-pixel sum of the pass images (the mean is `sum / passes`).
+    pub sum: &'a [DVec3],
+    /// Per-pixel sum of the squared pass images.
+    pub sum_sq: &'a [DVec3],
+}
+
 /// Renders `scene` with `settings` until the budget is spent or `stop` is raised.
 pub fn render(
     scene: &Scene,
     settings: &Settings,
     options: &RenderOptions,
     stop: &AtomicBool,
+) -> Result<Rendered, String> {
+    render_observed(scene, settings, options, stop, |_| true)
+}
+
+/// [`render`], calling `observe` after every pass; it returns `false` to end the render
+/// there (as if the budget were spent). The time `observe` takes counts against the
+/// budget, so it should be short.
+pub fn render_observed(
+    scene: &Scene,
+    settings: &Settings,
+    options: &RenderOptions,
+    stop: &AtomicBool,
+    mut observe: impl FnMut(Progress<'_>) -> bool,
 ) -> Result<Rendered, String> {
     check_budget(scene, settings, options.max_primitives)?;
     let cam = scene.camera;
@@ -139,11 +165,20 @@ pub fn render(
         }
         accumulate(&mut totals, &stats);
         passes += 1;
+        let more = observe(Progress {
+            passes,
+            seconds: start.elapsed().as_secs_f64(),
+            sum: &sum,
+            sum_sq: &sum_sq,
+        });
         match options.budget {
             Budget::Passes(k) => bar.set_position(passes * 100 / k.max(1)),
             Budget::Seconds(s) => {
                 bar.set_position((start.elapsed().as_secs_f64() / s * 100.0).min(100.0) as u64)
             }
+        }
+        if !more {
+            break;
         }
     }
     bar.finish_and_clear();
