@@ -108,6 +108,39 @@ pub fn min_or_second(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The largest optical depth `τ` for which [`sinh_ratio_half`] is used (its series then
+/// needs 8 terms for < 1 ulp).
+pub const SINH_RATIO_MAX_DEPTH: f64 = 1.0;
+
+/// `sinh(τ/2) / (τ/2)` for `0 ≤ τ ≤ SINH_RATIO_MAX_DEPTH`, by its Taylor series
+/// `Σ_k z^{2k}/(2k+1)!`, `z = τ/2 ≤ 1/2`, through `k = 7`: the first omitted term is
+/// `z^16/17! ≤ 4.3e-20`, below an ulp of the sum (≥ 1); every term is positive, so
+/// the evaluation (Estrin's scheme, for a short dependency chain) is accurate to
+/// about an ulp. Exactly 1 at `τ = 0`.
+///
+/// `∫_{s0}^{s1} e^{−(c0 + c1 s)} ds = Δ e^{−(c0 + c1 s_mid)} · sinh(τ/2)/(τ/2)` with
+/// `τ = |c1| Δ`: one `exp` and this polynomial instead of `exp`, `expm1` and a
+/// division.
+#[inline(always)]
+pub fn sinh_ratio_half(tau: f64) -> f64 {
+    const C: [f64; 8] = [
+        1.0,
+        1.0 / 6.0,
+        1.0 / 120.0,
+        1.0 / 5040.0,
+        1.0 / 362_880.0,
+        1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        1.0 / 1_307_674_368_000.0,
+    ];
+    let w = 0.25 * tau * tau;
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let lo = (C[0] + C[1] * w) + w2 * (C[2] + C[3] * w);
+    let hi = (C[4] + C[5] * w) + w2 * (C[6] + C[7] * w);
+    lo + w4 * hi
+}
+
 /// Whether `u` is a valid uniform number, in `[0, 1)`.
 #[inline]
 pub fn is_unit_interval(u: f64) -> bool {

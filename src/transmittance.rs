@@ -65,11 +65,16 @@ pub fn chord_integral(sigma_t: f64, s0: f64, s1: f64) -> Option<f64> {
 ///
 /// # Numerics
 ///
-/// Evaluated from the endpoint where the integrand is largest, as
-/// `e^{-(c0 + c1 s_far)} · Δ · (1 - e^{-|c1| Δ}) / (|c1| Δ)`, so no intermediate
-/// overflows when the result does not and the small-`|c1| Δ` limit is exact (`c1 = 0`
-/// gives `Δ e^{-c0}`). `None` unless all inputs are finite, `s0 ≤ s1` and the result is
-/// finite. `c1` may have either sign.
+/// For an optical depth `τ = |c1| Δ ≤ 1` (every thin slab), as
+/// `Δ e^{-(c0 + c1 s_near + τ/2)} · sinh(τ/2)/(τ/2)` about the midpoint, the last factor a
+/// polynomial accurate to about an ulp and the sum in the exponent compensated (its
+/// rounding applied as a factor): one `exp` in all. Above, from the endpoint
+/// where the integrand is largest, as
+/// `e^{-(c0 + c1 s_near)} · Δ · (1 - e^{-τ}) / τ` with `expm1`. In both forms no
+/// intermediate overflows when the result does not (the midpoint's integrand is below
+/// the largest one), and the small-`τ` limit is exact (`c1 = 0` gives `Δ e^{-c0}`).
+/// `None` unless all inputs are finite, `s0 ≤ s1` and the result is finite. `c1` may
+/// have either sign.
 ///
 /// ```
 /// use photon_kernels::transmittance::affine_chord_integral;
@@ -86,12 +91,34 @@ pub fn affine_chord_integral(c0: f64, c1: f64, s0: f64, s1: f64) -> Option<f64> 
     if !(c0.is_finite() && c1.is_finite() && s0.is_finite() && s1.is_finite() && s0 <= s1) {
         return None;
     }
-    let delta = s1 - s0;
-    // Start from the endpoint with the larger integrand: for c1 ≥ 0 that is s0.
-    let start = if c1 >= 0.0 { s0 } else { s1 };
-    let rate = c1.abs();
-    let value = math::exp(-(c0 + c1 * start)) * delta * math::one_minus_exp_over_x(rate * delta);
+    let value = affine_chord_integral_unchecked(c0, c1, s0, s1);
     value.is_finite().then_some(value)
+}
+
+/// [`affine_chord_integral`] without its input and result tests, for the estimators,
+/// whose inputs are checked once and whose final value is tested for finiteness:
+/// for finite inputs with `s0 ≤ s1` the same value, and otherwise a non-finite one or
+/// a finite limit (0 for an infinite exponent), never a panic.
+#[inline(always)]
+pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64) -> f64 {
+    let delta = s1 - s0;
+    let tau = c1.abs() * delta;
+    // The exponent at the endpoint with the larger integrand (for c1 ≥ 0 that is s0).
+    let start = if c1 >= 0.0 { s0 } else { s1 };
+    let near = c0 + c1 * start;
+    if tau <= math::SINH_RATIO_MAX_DEPTH {
+        // The midpoint's exponent is τ/2 above it. Its sum's rounding (up to
+        // ε |near| / 2, not small for a distant chord) is recovered exactly (TwoSum) and
+        // applied to first order, `e^{−err} = 1 − err` to O(ε²): the result then carries
+        // only the rounding of `near` itself, as the `expm1` form does.
+        let half = 0.5 * tau;
+        let x = near + half;
+        let back = x - near;
+        let err = (near - (x - back)) + (half - back);
+        math::exp(-x) * (1.0 - err) * delta * math::sinh_ratio_half(tau)
+    } else {
+        math::exp(-near) * delta * math::one_minus_exp_over_x(tau)
+    }
 }
 
 /// Samples a free-flight length `ℓ = -ln(1 - u) / σ_t`, with pdf `σ_t Tr(ℓ)`.
