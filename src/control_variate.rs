@@ -15,7 +15,7 @@
 
 use crate::geometry::{Affine, Chord};
 use crate::math;
-use crate::transmittance::affine_chord_integral;
+use crate::transmittance::{affine_chord_integral, affine_chord_integral_unchecked};
 
 /// Which estimator of the occluded chord integral to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -152,29 +152,14 @@ pub fn estimate(
     exponent: Affine,
     chord: Chord,
     u: &[f64],
-    mut visible: impl FnMut(f64) -> bool,
+    visible: impl FnMut(f64) -> bool,
     sampling: ChordSampling,
 ) -> Option<ChordEstimate> {
-    if u.is_empty() || !u.iter().all(|&u| math::is_unit_interval(u)) {
+    if !valid_samples(u) {
         return None;
     }
     let analytic = affine_chord_integral(exponent.at0, exponent.rate, chord.s_minus, chord.s_plus)?;
-    let delta = chord.length();
-    let mut sum = 0.0;
-    for &u in u {
-        let s = chord.lerp(u);
-        let v = visible(s);
-        // Control variate: only occluded samples contribute (V − 1 = −1).
-        // Naive: only visible ones do.
-        let counts = match sampling {
-            ChordSampling::ControlVariate => !v,
-            ChordSampling::Naive => v,
-        };
-        if counts {
-            sum += math::exp(-exponent.at(s));
-        }
-    }
-    let mc = delta * sum / u.len() as f64;
+    let mc = sample_sum(exponent, chord, u, visible, sampling);
     let value = match sampling {
         ChordSampling::ControlVariate => analytic - mc,
         ChordSampling::Naive => mc,
@@ -184,4 +169,71 @@ pub fn estimate(
         analytic,
         shadow_rays: u.len() as u32,
     })
+}
+
+/// The estimate's value alone, for the estimators: `u` is tested (`None` if empty or
+/// outside `[0, 1)`), nothing else is, and naive sampling skips the analytic term. The
+/// caller checks its final value for finiteness (a non-finite input gives a
+/// non-finite value or a finite limit, never a panic); `exponent` and `chord` come from
+/// its own validated geometry, with `chord` ordered.
+#[inline(always)]
+pub(crate) fn estimate_value(
+    exponent: Affine,
+    chord: Chord,
+    u: &[f64],
+    visible: impl FnMut(f64) -> bool,
+    sampling: ChordSampling,
+) -> Option<f64> {
+    if !valid_samples(u) {
+        return None;
+    }
+    let mc = sample_sum(exponent, chord, u, visible, sampling);
+    Some(match sampling {
+        ChordSampling::ControlVariate => {
+            affine_chord_integral_unchecked(
+                exponent.at0,
+                exponent.rate,
+                chord.s_minus,
+                chord.s_plus,
+            ) - mc
+        }
+        ChordSampling::Naive => mc,
+    })
+}
+
+/// Whether `u` is a non-empty list of uniform numbers in `[0, 1)`.
+#[inline(always)]
+fn valid_samples(u: &[f64]) -> bool {
+    !u.is_empty() && u.iter().all(|&u| math::is_unit_interval(u))
+}
+
+/// `(Δ/N) Σ T(s_i)` over the samples that count: the occluded ones for the control
+/// variate (`V − 1 = −1`), the visible ones for naive sampling. `visible(s)` is asked
+/// once per sample.
+#[inline(always)]
+fn sample_sum(
+    exponent: Affine,
+    chord: Chord,
+    u: &[f64],
+    mut visible: impl FnMut(f64) -> bool,
+    sampling: ChordSampling,
+) -> f64 {
+    let mut sum = 0.0;
+    for &u in u {
+        let s = chord.lerp(u);
+        let v = visible(s);
+        let counts = match sampling {
+            ChordSampling::ControlVariate => !v,
+            ChordSampling::Naive => v,
+        };
+        if counts {
+            sum += math::exp(-exponent.at(s));
+        }
+    }
+    // Nothing counted (every sample visible, for the control variate): no division.
+    if sum == 0.0 {
+        0.0
+    } else {
+        chord.length() * sum / u.len() as f64
+    }
 }

@@ -3,7 +3,7 @@
 use glam::DVec3;
 
 use super::{Contribution, Edge, Medium, at_point};
-use crate::control_variate::{ChordSampling, estimate};
+use crate::control_variate::{ChordSampling, estimate_value};
 use crate::geometry::{Affine, Parallelogram, Segment};
 use crate::math;
 use crate::phase::Phase;
@@ -193,7 +193,7 @@ pub fn qb1d<P: Phase>(
         at0: medium.sigma_t() * local.s_ref + plane.edge_exponent(alpha.at0, beta.at0),
         rate: medium.sigma_t() + plane.edge_exponent(alpha.rate, beta.rate),
     };
-    let integral = estimate(
+    let integral = estimate_value(
         exponent,
         local.span,
         u,
@@ -206,6 +206,6 @@ pub fn qb1d<P: Phase>(
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
     let jacobian = plane.area_jacobian();
-    let value = sigma_s * sigma_s * phase * plane.weight * integral.value / (2.0 * r * jacobian);
-    Contribution::finite(value, slab.chord, jacobian, integral.shadow_rays)
+    let value = sigma_s * sigma_s * phase * plane.weight * integral / (2.0 * r * jacobian);
+    Contribution::finite(value, slab.chord, jacobian, u.len() as u32)
 }

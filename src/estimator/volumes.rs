@@ -4,7 +4,7 @@
 use glam::DVec3;
 
 use super::{Contribution, Edge, Medium, at_point};
-use crate::control_variate::{ChordSampling, estimate};
+use crate::control_variate::{ChordSampling, estimate_value};
 use crate::geometry::{Affine, Parallelepiped, Segment};
 use crate::math;
 use crate::phase::Phase;
@@ -190,7 +190,7 @@ pub fn vb<P: Phase>(
         rate: medium.sigma_t() + volume.edge_exponent(coords.map(|c| c.rate)),
     };
     let mut rays = 0;
-    let integral = estimate(
+    let integral = estimate_value(
         exponent,
         local.span,
         u,
@@ -204,6 +204,6 @@ pub fn vb<P: Phase>(
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(volume.last_dir(), seg.dir())?;
     let jacobian = volume.jacobian();
-    let value = sigma_s * sigma_s * sigma_s * phase * volume.weight * integral.value / jacobian;
+    let value = sigma_s * sigma_s * sigma_s * phase * volume.weight * integral / jacobian;
     Contribution::finite(value, bc.chord, jacobian, rays)
 }
