@@ -9,7 +9,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
 
 use crate::scene::Camera;
-use crate::scene::bvh::{WideBox, build_bvhs, culling_ray};
+use crate::scene::bvh::{MIN_MARGIN, WideBox, build_bvhs, culling_ray};
 
 /// Primitives of one kind (`Stored` primitives, or kernel planes) with a BVH over their
 /// (widened) bounds. Queries pass each candidate's index with it.
@@ -35,7 +35,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         let extent = raw.iter().fold(0.0f64, |m, (lo, hi)| {
             m.max(lo.abs().max_element()).max(hi.abs().max_element())
         });
-        let margin = 1e-6 * extent.max(1e-30);
+        let margin = (1e-6 * extent).max(MIN_MARGIN);
         let boxes: Vec<WideBox> = raw
             .iter()
             .map(|&(lo, hi)| WideBox::new(lo, hi, margin))

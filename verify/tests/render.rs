@@ -909,3 +909,45 @@ fn render_writes_exr_png_and_json() {
     assert_eq!(json["resolution"], serde_json::json!([12, 8]));
     assert_eq!(json["orders"], serde_json::json!([1, 2]));
 }
+
+// --- 6. Ray queries just ahead of their origin ---
+
+/// Rays that reach cornell-fog's right wall (the quad `x = 0`, `y, z ∈ [0, 1]`) less
+/// than 1e-4 from their origin: the closest-hit query finds it, a shadow ray through it
+/// is blocked, and the same ray turned away from the wall is not. Expected by hand: the
+/// ray from `(x0, 0.65, 0.39)` along `(−1, 0.3, 0.2)` (normalised) meets `x = 0` at
+/// distance `x0 |(−1, 0.3, 0.2)|` (below 1.1e-4 for every `x0` here), at `y, z` inside
+/// the quad; nothing else lies within 1e-3 of the origin. (`obvhs` 0.4's wide BVH culls
+/// boxes the ray leaves before `t = 1e-4` whatever the ray's `tmin`: these rays were
+/// missed.)
+#[test]
+fn rays_meet_a_wall_just_ahead_of_their_origin() {
+    let s = scene("cornell-fog", 4);
+    let toward = DVec3::new(-1.0, 0.3, 0.2).normalize();
+    for x0 in [1e-9, 1e-7, 9e-6, 5e-5, 9e-5] {
+        let p = DVec3::new(x0, 0.65, 0.39);
+        let hit = s.first_hit(p, toward, 1.0, None);
+        let Some(h) = hit else {
+            panic!("x0 = {x0:e}: the closest-hit query misses the wall");
+        };
+        let expected = x0 * DVec3::new(-1.0, 0.3, 0.2).length();
+        assert!(
+            h.t > 0.0 && h.t < 2.0 * expected,
+            "x0 = {x0:e}: hit at {} instead of about {expected:e}",
+            h.t
+        );
+        assert_eq!(
+            s.triangles[h.triangle as usize].normal.x.abs(),
+            1.0,
+            "x0 = {x0:e}: the hit is not on the wall x = 0"
+        );
+        assert!(
+            s.occluded_or_leaves(p, toward, 1e-3),
+            "x0 = {x0:e}: a shadow ray through the wall is not blocked"
+        );
+        assert!(
+            !s.occluded_or_leaves(p, -toward, 1e-3),
+            "x0 = {x0:e}: a shadow ray away from the wall is blocked"
+        );
+    }
+}

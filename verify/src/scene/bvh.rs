@@ -45,14 +45,36 @@ impl WideBox {
     }
 }
 
-/// An f32 ray for culling; its parameter range is widened like the boxes.
+/// How far back along the ray the f32 culling ray starts. `obvhs` 0.4's wide-BVH node
+/// test ignores the ray's `tmin` and culls every box the ray leaves before `t = 1e-4`
+/// (`cwbvh::node::EPSILON`): a wall 5e-5 ahead of a shadow ray's origin was not
+/// tested. Starting the culling ray twice that far back puts every box the real ray
+/// meets beyond it.
+pub(crate) const CULLING_SHIFT: f64 = 2e-4;
+
+/// The smallest margin of the boxes: far above the f32 rounding of a culling ray's
+/// origin `CULLING_SHIFT` back from a point near the scene's origin.
+pub(crate) const MIN_MARGIN: f64 = 1e-6 * CULLING_SHIFT;
+
+/// An f32 ray for culling the unit ray `origin + t dir`, `t ∈ [0, t_max]`: it starts
+/// [`CULLING_SHIFT`] earlier, and its parameter range is widened like the boxes.
 pub(crate) fn culling_ray(origin: DVec3, dir: DVec3, t_max: f64) -> Ray {
-    let tmax = if t_max.is_finite() {
-        (t_max as f32 * (1.0 + 1e-5)).next_up()
+    Ray::new(
+        (origin - dir * CULLING_SHIFT).as_vec3a(),
+        dir.as_vec3a(),
+        0.0,
+        culling_t(t_max),
+    )
+}
+
+/// The parameter of the culling ray, rounded up, that covers the point at distance `t`
+/// along the real ray.
+fn culling_t(t: f64) -> f32 {
+    if t.is_finite() {
+        ((t + CULLING_SHIFT) as f32 * (1.0 + 1e-5)).next_up()
     } else {
         f32::INFINITY
-    };
-    Ray::new(origin.as_vec3a(), dir.as_vec3a(), 0.0, tmax)
+    }
 }
 
 /// Builds a binary BVH (for box queries) and the wide BVH made from it (for rays) over
@@ -101,8 +123,9 @@ pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f
 }
 
 impl TriangleBvh {
-    /// Builds the BVH; boxes are widened by `1e-6` of the scene's extent plus f32
-    /// rounding, far more than the f32 culling ray's own error inside the scene.
+    /// Builds the BVH; boxes are widened by `1e-6` of the scene's extent (at least
+    /// [`MIN_MARGIN`]) plus f32 rounding, far more than the f32 culling ray's own error
+    /// inside the scene.
     pub fn build(tris: &[Triangle]) -> Self {
         if tris.is_empty() {
             return Self {
@@ -114,7 +137,7 @@ impl TriangleBvh {
             .iter()
             .flat_map(|t| [t.p0, t.p0 + t.e1, t.p0 + t.e2])
             .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-        let margin = 1e-6 * extent.max(1e-30);
+        let margin = (1e-6 * extent).max(MIN_MARGIN);
         let boxes: Vec<WideBox> = tris
             .iter()
             .map(|t| {
@@ -152,7 +175,7 @@ impl TriangleBvh {
                 Some(t) => {
                     best = Some(Hit { t, triangle: index });
                     // Rounded up, so that the f32 traversal never culls a nearer exact hit.
-                    (t as f32 * (1.0 + 1e-5)).next_up()
+                    culling_t(t)
                 }
                 None => f32::INFINITY,
             }
@@ -209,20 +232,33 @@ impl TriangleBvh {
 
     /// Whether some triangle whose box overlaps the box `[lo, hi]` satisfies `pred`.
     pub fn any_touching(&self, lo: DVec3, hi: DVec3, mut pred: impl FnMut(u32) -> bool) -> bool {
-        let Some((bvh2, _)) = self.bvh.as_ref() else {
-            return false;
-        };
-        let query = WideBox::new(lo, hi, 0.0).0;
         let mut found = false;
-        bvh2.aabb_traverse(query, |bvh, node| {
-            let node = &bvh.nodes[node as usize];
-            let first = node.first_index as usize;
-            found = bvh.primitive_indices[first..first + node.prim_count as usize]
-                .iter()
-                .any(|&i| self.boxes[i as usize].0.intersect_aabb(&query) && pred(i));
+        self.for_each_touching(lo, hi, |i| {
+            found = pred(i);
             !found // stop at the first
         });
         found
+    }
+
+    /// Calls `f` for every triangle whose (widened) box overlaps the box `[lo, hi]`, each
+    /// once, until `f` returns false.
+    pub fn for_each_touching(&self, lo: DVec3, hi: DVec3, mut f: impl FnMut(u32) -> bool) {
+        let Some((bvh2, _)) = self.bvh.as_ref() else {
+            return;
+        };
+        let query = WideBox::new(lo, hi, 0.0).0;
+        let mut more = true;
+        bvh2.aabb_traverse(query, |bvh, node| {
+            let node = &bvh.nodes[node as usize];
+            let first = node.first_index as usize;
+            for &i in &bvh.primitive_indices[first..first + node.prim_count as usize] {
+                if self.boxes[i as usize].0.intersect_aabb(&query) && !f(i) {
+                    more = false;
+                    break;
+                }
+            }
+            more
+        });
     }
 
     /// Whether any triangle's box overlaps the box `[lo, hi]`: a photon primitive whose
