@@ -143,41 +143,42 @@ pub fn log_log_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 pub enum Reach {
     /// Interpolated (log-log) between two measured budgets.
     Interpolated,
-    /// Every budget was already below the target: extrapolated back from the first two.
+    /// Every budget was already below the target: extrapolated back from the first.
     Below,
-    /// Every budget was still above the target: extrapolated forward from the last two.
+    /// Every budget was still above the target: extrapolated forward from the last.
     Beyond,
 }
 
-/// The time at which the curve `(time, error)` (sorted by time, errors positive where
-/// measured) first reaches `target`: log-log interpolation between the measured points
-/// that bracket it, or extrapolation along the end segment on that side. `None` when
-/// the curve never falls on the side it would need to be extrapolated along (a biased
-/// estimator's floor above the target), or with fewer than two usable points.
+/// The time at which the curve `(time, error)` (sorted by time) first reaches `target`:
+/// log-log interpolation between the measured points that bracket it; outside the
+/// measured range, extrapolation from the nearest end at the Monte Carlo rate
+/// (error ∝ 1/time), which a variance-dominated error follows and a blurred
+/// estimator's bias does not — a reader must weigh those rows. `None` without a usable
+/// (positive, finite) point.
 pub fn time_to_error(curve: &[(f64, f64)], target: f64) -> Option<(f64, Reach)> {
     let pts: Vec<(f64, f64)> = curve
         .iter()
         .copied()
         .filter(|(t, e)| *t > 0.0 && *e > 0.0 && t.is_finite() && e.is_finite())
         .collect();
-    if pts.len() < 2 || !(target > 0.0) {
+    if pts.is_empty() || !(target > 0.0) {
         return None;
     }
-    let along = |a: (f64, f64), b: (f64, f64)| -> Option<f64> {
-        let slope = (b.1.ln() - a.1.ln()) / (b.0.ln() - a.0.ln());
-        (slope < 0.0 && slope.is_finite())
-            .then(|| (a.0.ln() + (target.ln() - a.1.ln()) / slope).exp())
-    };
-    if pts[0].1 <= target {
-        return along(pts[0], pts[1]).map(|t| (t.min(pts[0].0), Reach::Below));
+    let (first, last) = (pts[0], pts[pts.len() - 1]);
+    if first.1 <= target {
+        return Some((first.0 * first.1 / target, Reach::Below));
     }
     for w in pts.windows(2) {
         if w[1].1 <= target {
-            return along(w[0], w[1]).map(|t| (t, Reach::Interpolated));
+            let (a, b) = (w[0], w[1]);
+            let f = (target.ln() - a.1.ln()) / (b.1.ln() - a.1.ln());
+            return Some((
+                (a.0.ln() + f * (b.0.ln() - a.0.ln())).exp(),
+                Reach::Interpolated,
+            ));
         }
     }
-    let n = pts.len();
-    along(pts[n - 2], pts[n - 1]).map(|t| (t, Reach::Beyond))
+    Some((last.0 * last.1 / target, Reach::Beyond))
 }
 
 #[cfg(test)]
@@ -216,20 +217,19 @@ mod tests {
 
     #[test]
     fn time_to_error_interpolates_and_extrapolates() {
-        let curve = [(1.0, 1.0), (2.0, 0.5), (4.0, 0.25)];
+        let curve = [(1.0, 1.0), (2.0, 0.5), (4.0, 0.4)];
+        // Between (1, 1) and (2, 0.5), log-log: e = 1/t, so e = 1/√2 at t = √2.
         let (t, how) = time_to_error(&curve, std::f64::consts::FRAC_1_SQRT_2).unwrap();
         assert_eq!(how, Reach::Interpolated);
         assert!((t - 2f64.sqrt()).abs() < 1e-12);
-        let (t, how) = time_to_error(&curve, 0.125).unwrap();
+        // Beyond the last point at rate −1: 4 · 0.4 / 0.1 = 16.
+        let (t, how) = time_to_error(&curve, 0.1).unwrap();
         assert_eq!(how, Reach::Beyond);
-        assert!((t - 8.0).abs() < 1e-9);
+        assert!((t - 16.0).abs() < 1e-12);
+        // Before the first: 1 · 1 / 2.
         let (t, how) = time_to_error(&curve, 2.0).unwrap();
         assert_eq!(how, Reach::Below);
         assert!((t - 0.5).abs() < 1e-12);
-        // A floor: the last segment does not fall, so the target is never reached.
-        assert_eq!(
-            time_to_error(&[(1.0, 1.0), (2.0, 0.5), (4.0, 0.5)], 0.1),
-            None
-        );
+        assert_eq!(time_to_error(&[(1.0, -1.0)], 0.1), None);
     }
 }

@@ -81,8 +81,8 @@ pub struct ReportArgs {
     /// Blur radius (default: 1/100 of each scene's bounding-box diagonal).
     #[arg(long)]
     pub radius: Option<f64>,
-    /// The relative MSE for the time-to-error table.
-    #[arg(long, default_value_t = 0.01)]
+    /// The net relMSE for the time-to-error table.
+    #[arg(long, default_value_t = 0.1)]
     pub target_relmse: f64,
     /// A missing reference is rendered by `pt` until its own expected relMSE is this ...
     #[arg(long, default_value_t = 2e-4)]

@@ -330,8 +330,8 @@ fn reach_note(r: Option<(f64, Reach)>) -> String {
     match r {
         None => "not reached".into(),
         Some((t, Reach::Interpolated)) => secs(t),
-        Some((t, Reach::Below)) => format!("≤ {} (extrapolated)", secs(t)),
-        Some((t, Reach::Beyond)) => format!("{} (extrapolated)", secs(t)),
+        Some((t, Reach::Below)) => format!("{} (extrapolated, rate −1)", secs(t)),
+        Some((t, Reach::Beyond)) => format!("{} (extrapolated, rate −1)", secs(t)),
     }
 }
 
@@ -444,6 +444,12 @@ pub fn write(results: &Results) -> Result<PathBuf, String> {
         })
         .collect();
     blocks.push(Block::Table(head, rows));
+    blocks.push(Block::Para(
+        "Interpolated (log-log) between the budgets that bracket the target; outside them, \
+         extrapolated from the nearest budget at the Monte Carlo rate, error ∝ 1/time, which \
+         is optimistic for the blurred estimators (their bias does not fall)."
+            .into(),
+    ));
     let mut ratios = Vec::new();
     for (s, c) in &pairs {
         let labels = labels_of(results, s, *c);
