@@ -177,6 +177,7 @@ pub fn estimate(
 /// non-finite value or a finite limit, never a panic); `exponent` and `chord` come from
 /// its own validated geometry, with `chord` ordered.
 #[inline(always)]
+#[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
 pub(crate) fn estimate_value(
     exponent: Affine,
     chord: Chord,

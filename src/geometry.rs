@@ -768,12 +768,14 @@ impl Parallelepiped {
         // always clears it, since `Σ_m (w·n_m) e_m = det · w` gives a pair with
         // `|w·n_m| ≥ D |e_j| |e_k| / 3` where `D > DEGENERACY_THRESHOLD ≫ 48 ε` is the
         // normalised determinant.
-        let inf_norms = self.edges.map(|e| e.abs().max_element());
+        let [ea, eb, ed] = self.edges.map(|e| e.abs().max_element());
+        let inf_norms = [ea, eb, ed];
         let normal_norms = normals.map(|n| n.abs().max_element());
+        let bound = 16.0 * f64::EPSILON;
+        let noise = [bound * eb * ed, bound * ed * ea, bound * ea * eb];
         let score = [0, 1, 2].map(|m| {
             let r = rates[m].abs();
-            let noise = 16.0 * f64::EPSILON * inf_norms[(m + 1) % 3] * inf_norms[(m + 2) % 3];
-            if r > noise {
+            if r > noise[m] {
                 r * (r / normal_norms[m])
             } else {
                 0.0
