@@ -361,10 +361,12 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
     'jobs: for job in &jobs {
         let mut scene = Scene::load(&job.scene).map_err(|e| e.to_string())?;
         scene.set_resolution(resolution[0], resolution[1]);
-        let reference = obtain_reference(&args, &job.scene, job.component, resolution, &bar, stop)?;
-        if stop.load(Ordering::Relaxed) {
-            break;
-        }
+        let reference =
+            match obtain_reference(&args, &job.scene, job.component, resolution, &bar, stop) {
+                Ok(r) => r,
+                Err(_) if stop.load(Ordering::Relaxed) => break,
+                Err(e) => return Err(e),
+            };
         let metric = Metric::new(reference.image.pixels.clone());
         let own = metric.expected(&reference.variance).relmse;
         results
@@ -394,7 +396,12 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
                     scene.name,
                     job.component.name()
                 ));
-                settings.photons = pilot_photons(&scene, &settings, args.budgets[0] / 4.0, stop)?;
+                settings.photons =
+                    match pilot_photons(&scene, &settings, args.budgets[0] / 4.0, stop) {
+                        Ok(p) => p,
+                        Err(_) if stop.load(Ordering::Relaxed) => break 'jobs,
+                        Err(e) => return Err(e),
+                    };
             }
             for k in 0..args.seeds {
                 bar.set_message(format!(
@@ -614,9 +621,6 @@ pub fn references(mut args: ReferenceArgs) -> Result<Vec<PathBuf>, String> {
                 );
             }
             written.push(r.path);
-            if stop.load(Ordering::Relaxed) {
-                return Err("interrupted: the reference written last is partial (its sidecar states its error)".into());
-            }
         }
     }
     Ok(written)

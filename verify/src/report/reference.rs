@@ -238,6 +238,13 @@ pub fn render_reference(
             .collect();
         Metric::new(mean).expected(&var).relmse > effort.relmse
     })?;
+    if rendered.summary.interrupted {
+        // A partial reference must not be cached: the next report would reuse it.
+        return Err(format!(
+            "interrupted while rendering the reference {}; nothing written",
+            key.stem()
+        ));
+    }
     let metric = Metric::new(rendered.image.pixels.clone());
     let own = metric.expected(&rendered.variance);
     let info = ReferenceInfo {
