@@ -58,6 +58,13 @@ impl Metric {
         )
     }
 
+    /// The image's mean over pixels and channels over the reference's: 1 for an unbiased
+    /// image up to noise, whatever the error's spread (the bias at a glance).
+    pub fn mean_ratio(&self, image: &[DVec3]) -> f64 {
+        let sum = |v: &[DVec3]| v.iter().map(|p| p.x + p.y + p.z).sum::<f64>();
+        sum(image) / sum(&self.reference)
+    }
+
     /// The expected errors of a Monte Carlo image with per-pixel variance `variance`
     /// (of its mean) around the truth: `√mean(v)` and `mean(v / (r² + ε))`.
     pub fn expected(&self, variance: &[DVec3]) -> Errors {
@@ -194,6 +201,7 @@ mod tests {
         assert!((m.epsilon - 4e-4).abs() < 1e-18);
         let e = m.errors(&[DVec3::splat(3.0); 4]);
         assert!((e.rmse - 1.0).abs() < 1e-15);
+        assert_eq!(m.mean_ratio(&[DVec3::splat(3.0); 4]), 1.5);
         assert!((e.relmse - 1.0 / (4.0 + 4e-4)).abs() < 1e-15);
     }
 

@@ -129,11 +129,13 @@ pub struct Row {
     pub errors: Errors,
     /// relMSE minus the reference's own expected relMSE (see [`metrics`]).
     pub relmse_net: f64,
+    /// Image mean over reference mean ([`Metric::mean_ratio`]).
+    pub mean_ratio: f64,
 }
 
 impl Row {
     /// The CSV header.
-    pub const HEADER: &'static str = "scene,component,estimator,seed,budget,seconds,passes,photons_per_pass,radius,rmse,relmse,relmse_net,efficiency";
+    pub const HEADER: &'static str = "scene,component,estimator,seed,budget,seconds,passes,photons_per_pass,radius,rmse,relmse,relmse_net,efficiency,mean_ratio";
 
     /// Efficiency `1 / (relMSE_net × seconds)` (NaN where the net error is not positive).
     pub fn efficiency(&self) -> f64 {
@@ -147,7 +149,7 @@ impl Row {
     /// One CSV line (no newline).
     pub fn csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{:.6},{},{},{:e},{:e},{:e},{:e},{:e}",
+            "{},{},{},{},{},{:.6},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
             self.scene,
             self.component.name(),
             self.estimator,
@@ -160,7 +162,8 @@ impl Row {
             self.errors.rmse,
             self.errors.relmse,
             self.relmse_net,
-            self.efficiency()
+            self.efficiency(),
+            self.mean_ratio
         )
     }
 
@@ -168,7 +171,7 @@ impl Row {
     pub fn parse_csv(line: &str) -> Result<Row, String> {
         let f: Vec<&str> = line.split(',').collect();
         let bad = |what: &str| format!("CSV line `{line}`: bad {what}");
-        if f.len() != 13 {
+        if f.len() != 14 {
             return Err(bad("field count"));
         }
         let num = |i: usize, what: &str| f[i].parse::<f64>().map_err(|_| bad(what));
@@ -187,6 +190,7 @@ impl Row {
                 relmse: num(10, "relmse")?,
             },
             relmse_net: num(11, "relmse_net")?,
+            mean_ratio: num(13, "mean_ratio")?,
         })
     }
 }
@@ -431,6 +435,7 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
                         let k = p.passes as f64;
                         let mean: Vec<DVec3> = p.sum.iter().map(|v| *v / k).collect();
                         let errors = metric.errors(&mean);
+                        let mean_ratio = metric.mean_ratio(&mean);
                         while next < args.budgets.len() && at >= args.budgets[next] {
                             rows.push(Row {
                                 scene: scene.name.clone(),
@@ -448,6 +453,7 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
                                 radius: s.radius,
                                 errors,
                                 relmse_net: errors.relmse - own,
+                                mean_ratio,
                             });
                             next += 1;
                         }
@@ -654,6 +660,7 @@ mod tests {
                 relmse: 0.0625,
             },
             relmse_net: 0.0600,
+            mean_ratio: 0.97,
         };
         let back = Row::parse_csv(&row.csv()).unwrap();
         assert_eq!(back, row);

@@ -24,6 +24,8 @@ pub struct Point {
     pub relmse_net: f64,
     /// Mean RMSE.
     pub rmse: f64,
+    /// Mean and standard error of the image mean over the reference mean.
+    pub mean_ratio: (f64, f64),
     /// Seeds measured.
     pub seeds: usize,
 }
@@ -73,6 +75,9 @@ pub fn curve(rows: &[Row], scene: &str, component: Component, label: &str) -> Ve
                 relmse: metrics::mean_and_standard_error(&rel),
                 relmse_net: mean(&|r| r.relmse_net),
                 rmse: mean(&|r| r.errors.rmse),
+                mean_ratio: metrics::mean_and_standard_error(
+                    &at.iter().map(|r| r.mean_ratio).collect::<Vec<_>>(),
+                ),
                 seeds: at.len(),
             }
         })
@@ -601,6 +606,7 @@ fn section(
             format!("{} ± {}", sci(last.relmse.0), sci(last.relmse.1)),
             sci(last.relmse_net),
             sci(last.rmse),
+            format!("{:.3} ± {:.3}", last.mean_ratio.0, last.mean_ratio.1),
             sci(last.efficiency()),
             match slope {
                 Some((m, se)) if se.is_finite() => format!("{m:.2} ± {se:.2}"),
@@ -628,6 +634,7 @@ fn section(
             "relMSE",
             "net relMSE",
             "RMSE",
+            "mean / reference mean",
             "efficiency",
             "slope of log net relMSE (from the 2nd budget)",
             "time to target (s)",
