@@ -19,7 +19,8 @@ use photon_kernels::transmittance::{sample_chord, sample_free_flight};
 use rayon::prelude::*;
 
 use crate::photon::{
-    self, Coverage, Needs, Orders, PhotonMap, PlaneGroup, Stored, TraceSettings, TraceStats,
+    self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, Stored, TraceSettings,
+    TraceStats,
 };
 use crate::query::{PrimitiveIndex, Projection, tile_of};
 use crate::sampling::{Rng, cosine_hemisphere};
@@ -186,9 +187,10 @@ pub struct PassStats {
 pub struct Primitives {
     points: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonPoint>>,
     beams: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonBeam>>,
-    /// Planes (kernel weight: the grey part of the power) and their groups.
+    /// Planes (kernel weight: the grey part of the power), and their groups and
+    /// blockers (the store without its planes).
     planes: PrimitiveIndex<photon_kernels::estimator::PhotonPlane>,
-    plane_groups: Vec<PlaneGroup>,
+    plane_info: PlaneStore,
     volumes: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonVolume>>,
     /// Tracing statistics.
     pub stats: TraceStats,
@@ -205,7 +207,8 @@ impl Primitives {
             pass,
             max_depth: settings.max_depth,
         };
-        let map: PhotonMap = photon::trace(scene, &trace);
+        let mut map: PhotonMap = photon::trace(scene, &trace);
+        let planes = std::mem::take(&mut map.planes.planes);
         let pad = |(lo, hi): (DVec3, DVec3), r: f64| (lo - DVec3::splat(r), hi + DVec3::splat(r));
         let planes_r = if settings.estimator == Estimator::Qb1d {
             r
@@ -223,12 +226,12 @@ impl Primitives {
                     r,
                 )
             }),
-            planes: PrimitiveIndex::build(map.planes.planes, |q| {
+            planes: PrimitiveIndex::build(planes, |q| {
                 let f = q.frame();
                 let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
                 pad(photon::bounds(&[p, p + a, p + b, p + a + b]), planes_r)
             }),
-            plane_groups: map.planes.groups,
+            plane_info: map.planes,
             volumes: PrimitiveIndex::build(map.volumes, |v| {
                 photon::bounds(&v.prim.frame().corners())
             }),
@@ -573,17 +576,11 @@ fn volume<P: Phase + Send + Sync>(
     // Planes: qb0d / qb1d, and order 2 (qb0d) for the volume estimators.
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
-        let groups = &prims.plane_groups;
-        // The group of the last candidate: tiles list candidates in ascending order.
-        let mut g = 0usize;
+        let info = &prims.plane_info;
         prims.planes.for_each_candidate(tile, o, w, s_max, |i, q| {
             evals += 1;
-            let start = if g == 0 { 0 } else { groups[g - 1].end };
-            if !(start <= i && i < groups[g].end) {
-                g = photon::group_index(groups, i);
-            }
-            let group = &groups[g];
-            let visible = shadow_test(scene, group.needs_visibility, &mut rays, &mut skipped);
+            let group = info.group(i);
+            let visible = shadow_test(scene, info.blockers(i), &mut rays, &mut skipped);
             // The kernel weight is the grey part of the power, the group's chroma the rest.
             let c = if blurred {
                 let u = [rng.uniform()];
@@ -599,7 +596,7 @@ fn volume<P: Phase + Send + Sync>(
     match settings.estimator {
         Estimator::Vb => prims.volumes.for_each_candidate(tile, o, w, s_max, |_, v| {
             evals += 1;
-            let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
+            let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
             let u = [rng.uniform()];
             if let Some(c) = vb(&kmedium, &v.prim, seg, &u, sampling, visible) {
                 l += v.power() * c.value;
@@ -610,7 +607,7 @@ fn volume<P: Phase + Send + Sync>(
                 let y = seg.at(camera.0);
                 prims.volumes.for_each_at_point(y, |_, v| {
                     evals += 1;
-                    let visible = shadow_test(scene, v.needs_visibility, &mut rays, &mut skipped);
+                    let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
                     if let Some(c) = vp0d(&kmedium, &v.prim, seg, camera, visible) {
                         l += v.power() * c.value;
                     }
@@ -625,23 +622,42 @@ fn volume<P: Phase + Send + Sync>(
     l
 }
 
-/// The visibility closure of a plane or volume sample: an exact shadow ray, or none at
-/// all for a primitive whose bounds touch no geometry. Counts both.
+/// What can block a volume's shadow rays.
+fn volume_blockers(v: &Stored<photon_kernels::estimator::PhotonVolume>) -> Blockers<'static> {
+    if v.needs_visibility {
+        Blockers::Scene
+    } else {
+        Blockers::None
+    }
+}
+
+/// The visibility closure of a plane or volume sample: an exact shadow ray (through the
+/// BVH, or against the only triangles that can block it), or none at all for a
+/// primitive whose bounds touch no geometry. Counts both.
 fn shadow_test<'a>(
     scene: &'a Scene,
-    needs: bool,
+    blockers: Blockers<'a>,
     rays: &'a mut u64,
     skipped: &'a mut u64,
 ) -> impl FnMut(DVec3, DVec3, f64) -> bool + 'a {
-    move |p, d, dist| {
-        if needs {
+    move |p, d, dist| match blockers {
+        Blockers::None => {
+            *skipped += 1;
+            true
+        }
+        // The BVH's own exact test, on the triangles it could report.
+        Blockers::Triangles(ids) => {
+            *rays += 1;
+            !ids.iter().any(|&t| {
+                crate::scene::bvh::intersect(&scene.triangles[t as usize], p, d, 0.0, dist)
+                    .is_some()
+            })
+        }
+        Blockers::Scene => {
             *rays += 1;
             // Medium boundaries block too: a plane or volume point reached through the
             // outside of a (convex) bounded medium carries no light of this estimator.
             !scene.occluded_or_leaves(p, d, dist)
-        } else {
-            *skipped += 1;
-            true
         }
     }
 }

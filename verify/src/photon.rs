@@ -129,38 +129,110 @@ pub struct PlaneGroup {
 /// the kernel weight (f64), and what the renderer adds (colour, order, visibility
 /// flag) is shared by a group of consecutive planes. The colour of a path is the
 /// product of its light's colour and the albedos it met, so a pass has few groups.
+/// Each plane has 12 bytes of [`PlaneMeta`] more: its group, and the triangles that can
+/// block its shadow rays.
 #[derive(Clone, Debug, Default)]
 pub struct PlaneStore {
     /// The planes, ordered by group.
     pub planes: Vec<PhotonPlane>,
     /// The groups, in order.
     pub groups: Vec<PlaneGroup>,
+    /// Per plane (also once [`planes`](Self::planes) is taken).
+    pub meta: Vec<PlaneMeta>,
+    /// The triangle lists of [`PlaneMeta`], concatenated.
+    pub blocker_ids: Vec<u32>,
 }
+
+/// A plane's group and the triangles that can block its shadow rays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlaneMeta {
+    /// Its group, an index into [`PlaneStore::groups`].
+    pub group: u32,
+    /// Where its triangle list starts in [`PlaneStore::blocker_ids`].
+    first: u32,
+    /// Its length; `u32::MAX` if the list was too long to keep (its shadow rays use the
+    /// scene's BVH).
+    len: u32,
+}
+
+/// What can block the shadow rays of a plane (or a volume).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blockers<'a> {
+    /// Nothing: visibility is 1 without a ray.
+    None,
+    /// At most these triangles: a shadow ray is tested against them alone.
+    Triangles(&'a [u32]),
+    /// Any triangle of the scene: a shadow ray through the BVH.
+    Scene,
+}
+
+impl<'a> Blockers<'a> {
+    /// Whether a shadow ray must be traced at all.
+    pub fn any(&self) -> bool {
+        !matches!(self, Blockers::None)
+    }
+}
+
+/// Longest triangle list kept per plane; a plane touching more triangles traces its
+/// shadow rays through the BVH.
+pub const MAX_BLOCKERS: usize = 12;
 
 impl PlaneStore {
     /// The group of plane `i`.
     pub fn group(&self, i: u32) -> &PlaneGroup {
-        &self.groups[group_index(&self.groups, i)]
+        &self.groups[self.meta[i as usize].group as usize]
+    }
+
+    /// What can block the shadow rays of plane `i`.
+    pub fn blockers(&self, i: u32) -> Blockers<'_> {
+        let m = self.meta[i as usize];
+        match m.len {
+            0 => Blockers::None,
+            u32::MAX => Blockers::Scene,
+            n => Blockers::Triangles(&self.blocker_ids[m.first as usize..(m.first + n) as usize]),
+        }
     }
 
     /// How many planes.
     pub fn len(&self) -> usize {
-        self.planes.len()
+        self.meta.len()
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.planes.is_empty()
+        self.meta.is_empty()
     }
-}
-
-/// The index of the group of plane `i` among `groups` (ordered, `i` below the last end).
-pub fn group_index(groups: &[PlaneGroup], i: u32) -> usize {
-    groups.partition_point(|g| g.end <= i)
 }
 
 /// What groups a plane while tracing: colour bits, order, visibility need.
 type PlaneKey = ([u64; 3], u8, bool);
+
+/// A plane's blockers while tracing: up to [`MAX_BLOCKERS`] triangles, or (`len` above
+/// that) too many to list.
+#[derive(Clone, Copy, Debug)]
+struct TracedBlockers {
+    len: u8,
+    ids: [u32; MAX_BLOCKERS],
+}
+
+impl TracedBlockers {
+    const MANY: u8 = MAX_BLOCKERS as u8 + 1;
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn push(&mut self, id: u32) -> bool {
+        if (self.len as usize) < MAX_BLOCKERS {
+            self.ids[self.len as usize] = id;
+            self.len += 1;
+            true
+        } else {
+            self.len = Self::MANY;
+            false
+        }
+    }
+}
 
 /// Everything one pass of photon tracing built.
 #[derive(Default)]
@@ -172,7 +244,7 @@ pub struct PhotonMap {
     /// Photon planes (short–short).
     pub planes: PlaneStore,
     /// Planes as traced, with their group keys (grouped by [`trace`]).
-    traced_planes: Vec<(PlaneKey, PhotonPlane)>,
+    traced_planes: Vec<(PlaneKey, PhotonPlane, TracedBlockers)>,
     /// Photon volumes.
     pub volumes: Vec<Stored<PhotonVolume>>,
     /// Statistics.
@@ -194,6 +266,10 @@ pub struct TraceStats {
     pub planes_and_volumes: u64,
     /// Of those, how many touch no geometry (their visibility is skipped).
     pub visibility_free: u64,
+    /// Planes whose shadow rays are tested against a list of triangles (not the BVH).
+    pub blocker_lists: u64,
+    /// The triangles in those lists.
+    pub blocker_triangles: u64,
 }
 
 impl TraceStats {
@@ -205,6 +281,8 @@ impl TraceStats {
         self.volume_fallbacks += o.volume_fallbacks;
         self.planes_and_volumes += o.planes_and_volumes;
         self.visibility_free += o.visibility_free;
+        self.blocker_lists += o.blocker_lists;
+        self.blocker_triangles += o.blocker_triangles;
     }
 }
 
@@ -270,8 +348,10 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
     let mut store = PlaneStore {
         planes: Vec::with_capacity(traced.len()),
         groups: Vec::new(),
+        meta: Vec::with_capacity(traced.len()),
+        blocker_ids: Vec::new(),
     };
-    for (i, (key, plane)) in traced.into_iter().enumerate() {
+    for (i, (key, plane, blockers)) in traced.into_iter().enumerate() {
         let (bits, order, needs_visibility) = key;
         let group = PlaneGroup {
             end: i as u32 + 1,
@@ -291,6 +371,21 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
             }
             _ => store.groups.push(group),
         }
+        let first = store.blocker_ids.len() as u32;
+        let len = if blockers.len == TracedBlockers::MANY {
+            u32::MAX
+        } else {
+            let ids = &blockers.ids[..blockers.len as usize];
+            store.blocker_ids.extend_from_slice(ids);
+            map.stats.blocker_lists += u64::from(!ids.is_empty());
+            map.stats.blocker_triangles += ids.len() as u64;
+            ids.len() as u32
+        };
+        store.meta.push(PlaneMeta {
+            group: store.groups.len() as u32 - 1,
+            first,
+            len,
+        });
         store.planes.push(plane);
     }
     map.planes = store;
@@ -520,11 +615,15 @@ fn emit_plane(
                 seg.start + b.dir * b.length,
                 seg.start + seg.dir * seg.length + b.dir * b.length,
             ]);
-            let needs_visibility = plane_needs_visibility(scene, &plane, lo, hi);
+            let blockers = plane_blockers(scene, &plane, lo, hi);
+            let needs_visibility = !blockers.is_empty();
             map.stats.planes_and_volumes += 1;
             map.stats.visibility_free += u64::from(!needs_visibility);
-            map.traced_planes
-                .push((plane_key(seg.chroma, order, needs_visibility), plane));
+            map.traced_planes.push((
+                plane_key(seg.chroma, order, needs_visibility),
+                plane,
+                blockers,
+            ));
         }
         None => {
             // Degenerate (decided on directions alone): a beam along b from a uniform
@@ -588,27 +687,43 @@ fn emit_volume(
             let origin = seg.start + seg.dir * u;
             if let Some(plane) = PhotonPlane::new(origin, eb, ed, seg.grey * (sigma_s * seg.length))
             {
-                map.traced_planes
-                    .push((plane_key(seg.chroma, order, true), plane));
+                let f = plane.frame();
+                let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
+                let (lo, hi) = bounds(&[p, p + a, p + b, p + a + b]);
+                let blockers = plane_blockers(scene, &plane, lo, hi);
+                map.traced_planes.push((
+                    plane_key(seg.chroma, order, !blockers.is_empty()),
+                    plane,
+                    blockers,
+                ));
             }
         }
     }
 }
 
-/// Whether a shadow ray of the plane can meet a surface: its rays run inside the
-/// parallelogram, so only a surface triangle (not a medium boundary) that comes within
-/// a margin of it can block them. Triangles whose box touches the plane's box `[lo,
-/// hi]` are tested: the part of the triangle within `m` of the plane (clipped at
-/// heights `±m`), in plane coordinates, against the unit square widened by `m`. The
-/// margin `m` (1e-9 of the coordinates) and the polygon test's own far exceed the
-/// rounding of the exact ray–triangle test.
-fn plane_needs_visibility(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> bool {
+/// The triangles that can block a shadow ray of the plane: its rays run inside the
+/// parallelogram, so only a triangle that comes within a margin of it can. Triangles
+/// whose box touches the plane's box `[lo, hi]` are tested: the part of the triangle
+/// within `m` of the plane (clipped at heights `±m`), in plane coordinates, against the
+/// unit square widened by `m`. The margin `m` (1e-9 of the coordinates) and the polygon
+/// test's own far exceed the rounding of the exact ray–triangle test, so a shadow ray
+/// tested against these triangles alone (with the same exact test) is blocked exactly
+/// when one through the BVH is. Medium boundaries count where a bounded medium's
+/// shadow rays stop at them (`Scene::occluded_or_leaves`).
+fn plane_blockers(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> TracedBlockers {
     let f = plane.frame();
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
     let m = 1e-9 * scale;
     let n = f.normal();
-    // Medium boundaries count: shadow rays are blocked where they leave the medium.
-    scene.bvh.any_touching(lo, hi, |i| {
+    let bounded = scene.medium.is_some_and(|m| m.bounded);
+    let mut found = TracedBlockers {
+        len: 0,
+        ids: [0; MAX_BLOCKERS],
+    };
+    let may_block = |i: u32| {
+        if !bounded && scene.is_boundary(i) {
+            return false;
+        }
         let t = &scene.triangles[i as usize];
         let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
         let d = v.map(|p| (p - f.origin()).dot(n));
@@ -659,7 +774,11 @@ fn plane_needs_visibility(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVe
         }
         let hull = crate::query::convex_hull(uv);
         crate::query::polygon_meets_rect(&hull, -e, 1.0 + e, -e, 1.0 + e)
-    })
+    };
+    scene
+        .bvh
+        .for_each_touching(lo, hi, |i| !may_block(i) || found.push(i));
+    found
 }
 
 fn plane_key(chroma: DVec3, order: u32, needs_visibility: bool) -> PlaneKey {

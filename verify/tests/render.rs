@@ -951,3 +951,70 @@ fn rays_meet_a_wall_just_ahead_of_their_origin() {
         );
     }
 }
+
+/// A plane's shadow rays tested against its listed blockers alone are blocked exactly
+/// when the same rays through the scene's BVH are (route: the BVH query, a different
+/// algorithm over every triangle), and a plane listed as touching nothing has no
+/// blocked ray: 64 random points on every plane of one pass, in cornell-fog and in
+/// blinds (many slats across the planes).
+#[test]
+fn plane_blocker_lists_agree_with_the_bvh() {
+    use photon_verify::photon::{self, Blockers, TraceSettings};
+    use photon_verify::sampling::Rng;
+    for name in ["cornell-fog", "blinds"] {
+        let s = scene(name, 4);
+        let trace = TraceSettings {
+            paths: 300,
+            needs: Qb1d.needs(),
+            orders: photon_verify::photon::Orders::ALL,
+            seed: 7,
+            pass: 0,
+            max_depth: 64,
+        };
+        let map = photon::trace(&s, &trace);
+        let store = &map.planes;
+        let mut rng = Rng::new(7, 99, 0);
+        let (mut listed, mut blocked, mut free) = (0u64, 0u64, 0u64);
+        for (i, q) in store.planes.iter().enumerate() {
+            let blockers = store.blockers(i as u32);
+            let f = q.frame();
+            let (a, b) = (f.edge_a(), f.edge_b());
+            let len_b = b.length();
+            for _ in 0..64 {
+                let [alpha, beta] = rng.pair();
+                let (o, w, t) = (f.origin() + a * alpha, b / len_b, beta * len_b);
+                let bvh = s.occluded_or_leaves(o, w, t);
+                let list = match blockers {
+                    Blockers::None => {
+                        free += 1;
+                        false
+                    }
+                    Blockers::Triangles(ids) => {
+                        listed += 1;
+                        ids.iter().any(|&k| {
+                            photon_verify::scene::bvh::intersect(
+                                &s.triangles[k as usize],
+                                o,
+                                w,
+                                0.0,
+                                t,
+                            )
+                            .is_some()
+                        })
+                    }
+                    Blockers::Scene => bvh,
+                };
+                blocked += u64::from(bvh);
+                assert_eq!(
+                    list, bvh,
+                    "{name}: plane {i}, ray from {o:?} along {w:?} for {t}: list {list}, BVH {bvh}"
+                );
+            }
+        }
+        // The comparison means something only if both kinds occur.
+        assert!(
+            listed > 0 && blocked > 0 && free > 0,
+            "{name}: {listed} listed, {blocked} blocked, {free} free"
+        );
+    }
+}
