@@ -648,10 +648,8 @@ fn shadow_test<'a>(
         // The BVH's own exact test, on the triangles it could report.
         Blockers::Triangles(ids) => {
             *rays += 1;
-            !ids.iter().any(|&t| {
-                crate::scene::bvh::intersect(&scene.triangles[t as usize], p, d, 0.0, dist)
-                    .is_some()
-            })
+            !ids.iter()
+                .any(|&t| crate::scene::bvh::blocks(&scene.triangles[t as usize], p, d, dist))
         }
         Blockers::Scene => {
             *rays += 1;

@@ -961,6 +961,7 @@ fn rays_meet_a_wall_just_ahead_of_their_origin() {
 fn plane_blocker_lists_agree_with_the_bvh() {
     use photon_verify::photon::{self, Blockers, TraceSettings};
     use photon_verify::sampling::Rng;
+    use photon_verify::scene::bvh;
     for name in ["cornell-fog", "blinds"] {
         let s = scene(name, 4);
         let trace = TraceSettings {
@@ -991,16 +992,8 @@ fn plane_blocker_lists_agree_with_the_bvh() {
                     }
                     Blockers::Triangles(ids) => {
                         listed += 1;
-                        ids.iter().any(|&k| {
-                            photon_verify::scene::bvh::intersect(
-                                &s.triangles[k as usize],
-                                o,
-                                w,
-                                0.0,
-                                t,
-                            )
-                            .is_some()
-                        })
+                        ids.iter()
+                            .any(|&k| bvh::blocks(&s.triangles[k as usize], o, w, t))
                     }
                     Blockers::Scene => bvh,
                 };

@@ -101,6 +101,7 @@ pub struct TriangleBvh {
 
 /// Exact ray–triangle intersection in f64 (Möller & Trumbore 1997): the distance in
 /// `(t_min, t_max)`, edges inclusive.
+#[inline]
 pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
     let p = dir.cross(tri.e2);
     let det = tri.e1.dot(p);
@@ -120,6 +121,25 @@ pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f
     }
     let t = tri.e2.dot(q) * inv;
     (t > t_min && t < t_max).then_some(t)
+}
+
+/// Whether the triangle blocks the open segment `(0, dist)` along the unit `dir` from
+/// `origin`: [`intersect`], after a cheaper test that gives the same answer: a segment
+/// whose ends lie on one side of the triangle's plane, both farther from it than 1e-9
+/// of the coordinates (far above the rounding of either test), cannot cross it.
+#[inline]
+pub fn blocks(tri: &Triangle, origin: DVec3, dir: DVec3, dist: f64) -> bool {
+    let end = origin + dir * dist;
+    let (h0, h1) = (
+        tri.normal.dot(origin - tri.p0),
+        tri.normal.dot(end - tri.p0),
+    );
+    let scale = origin.abs().max(end.abs()).max(tri.p0.abs()).max_element();
+    let m = 1e-9 * scale;
+    if (h0 > m && h1 > m) || (h0 < -m && h1 < -m) {
+        return false;
+    }
+    intersect(tri, origin, dir, 0.0, dist).is_some()
 }
 
 impl TriangleBvh {
