@@ -14,7 +14,7 @@ use photon_kernels::control_variate::ChordSampling;
 use photon_kernels::estimator::{Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d, vb, vp0d};
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
-use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
+use photon_kernels::phase::{Isotropic, Phase};
 use photon_kernels::transmittance::{sample_chord, sample_free_flight};
 use rayon::prelude::*;
 
@@ -470,14 +470,59 @@ fn pixel(
     counters: &Counters,
     tile: Option<u32>,
 ) -> DVec3 {
-    let Some(medium) = scene.medium else {
+    let Some(m) = scene.medium else {
         return if settings.volume_only {
             DVec3::ZERO
         } else {
-            surface(scene, settings, origin, dir, 1.0, None, rng)
+            let vacuum = KMedium::new(0.0, 0.0, Isotropic).expect("vacuum");
+            surface(scene, settings, &vacuum, origin, dir, 1.0, None, rng)
         };
     };
-    let sigma_t = medium.sigma_t().x;
+    // The one dispatch on the phase function: everything below is generic over it.
+    let args = (prims, r, origin, dir, inside);
+    match m.hg() {
+        Some(hg) => pixel_in(
+            scene,
+            settings,
+            &kernel_medium(&m, hg),
+            args,
+            rng,
+            intervals,
+            counters,
+            tile,
+        ),
+        None => pixel_in(
+            scene,
+            settings,
+            &kernel_medium(&m, Isotropic),
+            args,
+            rng,
+            intervals,
+            counters,
+            tile,
+        ),
+    }
+}
+
+/// The kernels' medium for the scene's (grey, validated) medium.
+fn kernel_medium<P: Phase>(m: &crate::scene::Medium, phase: P) -> KMedium<P> {
+    KMedium::new(m.sigma_s.x, m.sigma_a.x, phase).expect("validated when loading")
+}
+
+/// [`pixel`] in a medium with the phase function `P`; `args` are `pixel`'s `(prims, r,
+/// origin, dir, inside)`.
+#[allow(clippy::too_many_arguments)]
+fn pixel_in<P: Phase + Send + Sync>(
+    scene: &Scene,
+    settings: &Settings,
+    medium: &KMedium<P>,
+    (prims, r, origin, dir, inside): (Option<&Primitives>, f64, DVec3, DVec3, bool),
+    rng: &mut Rng,
+    intervals: &mut Vec<(f64, f64)>,
+    counters: &Counters,
+    tile: Option<u32>,
+) -> DVec3 {
+    let sigma_t = medium.sigma_t();
     // Beyond 50 optical depths the camera transmittance is below 2e-22.
     let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
     let t_max = scene.clip_distance.map_or(t_max, |d| d.min(t_max));
@@ -489,21 +534,23 @@ fn pixel(
             continue;
         };
         counters.segments.fetch_add(1, Ordering::Relaxed);
-        let v = match medium.hg() {
-            Some(hg) => {
-                volume::<HenyeyGreenstein>(scene, settings, prims, r, &seg, hg, rng, counters, tile)
-            }
-            None => volume::<Isotropic>(
-                scene, settings, prims, r, &seg, Isotropic, rng, counters, tile,
-            ),
-        };
+        let v = volume(scene, settings, medium, prims, r, &seg, rng, counters, tile);
         l += v * tr_before;
         tr_before *= (-sigma_t * (s1 - s0)).exp();
     }
     if !settings.volume_only
         && let Some(h) = hit
     {
-        l += surface(scene, settings, origin, dir, tr_before, Some(h), rng);
+        l += surface(
+            scene,
+            settings,
+            medium,
+            origin,
+            dir,
+            tr_before,
+            Some(h),
+            rng,
+        );
     }
     l
 }
@@ -513,18 +560,16 @@ fn pixel(
 fn volume<P: Phase + Send + Sync>(
     scene: &Scene,
     settings: &Settings,
+    kmedium: &KMedium<P>,
     prims: Option<&Primitives>,
     r: f64,
     seg: &Segment,
-    phase: P,
     rng: &mut Rng,
     counters: &Counters,
     tile: Option<u32>,
 ) -> DVec3 {
-    let m = scene.medium.expect("volume() is called only with a medium");
-    let kmedium = KMedium::new(m.sigma_s.x, m.sigma_a.x, phase).expect("validated when loading");
     let Some(prims) = prims else {
-        return pt_volume(scene, settings, &kmedium, seg, rng);
+        return pt_volume(scene, settings, kmedium, seg, rng);
     };
     let mut l = DVec3::ZERO;
     let mut evals = 0u64;
@@ -540,7 +585,7 @@ fn volume<P: Phase + Send + Sync>(
     // Beams: all of bb1d, or single scattering for planes and volumes.
     prims.beams.for_each_candidate(tile, o, w, s_max, |_, b| {
         evals += 1;
-        if let Some(c) = bb1d(&kmedium, &b.prim, seg, kernel, r) {
+        if let Some(c) = bb1d(kmedium, &b.prim, seg, kernel, r) {
             l += b.power() * c.value;
         }
     });
@@ -551,7 +596,7 @@ fn volume<P: Phase + Send + Sync>(
                 let y = seg.at(camera.0);
                 prims.points.for_each_at_point(y, |_, p| {
                     evals += 1;
-                    if let Some(c) = pp3d(&kmedium, &p.prim, seg, camera, kernel, r) {
+                    if let Some(c) = pp3d(kmedium, &p.prim, seg, camera, kernel, r) {
                         l += p.power() * c.value;
                     }
                 });
@@ -562,9 +607,9 @@ fn volume<P: Phase + Send + Sync>(
             prims.points.for_each_candidate(tile, o, w, s_max, |_, p| {
                 evals += 1;
                 let c = if is_2d {
-                    pb2d(&kmedium, &p.prim, seg, kernel, r)
+                    pb2d(kmedium, &p.prim, seg, kernel, r)
                 } else {
-                    pb3d(&kmedium, &p.prim, seg, r)
+                    pb3d(kmedium, &p.prim, seg, r)
                 };
                 if let Some(c) = c {
                     l += p.power() * c.value;
@@ -584,9 +629,9 @@ fn volume<P: Phase + Send + Sync>(
             // The kernel weight is the grey part of the power, the group's chroma the rest.
             let c = if blurred {
                 let u = [rng.uniform()];
-                qb1d(&kmedium, q, seg, r, &u, sampling, visible)
+                qb1d(kmedium, q, seg, r, &u, sampling, visible)
             } else {
-                qb0d(&kmedium, q, seg, visible)
+                qb0d(kmedium, q, seg, visible)
             };
             if let Some(c) = c {
                 l += group.chroma * c.value;
@@ -598,7 +643,7 @@ fn volume<P: Phase + Send + Sync>(
             evals += 1;
             let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
             let u = [rng.uniform()];
-            if let Some(c) = vb(&kmedium, &v.prim, seg, &u, sampling, visible) {
+            if let Some(c) = vb(kmedium, &v.prim, seg, &u, sampling, visible) {
                 l += v.power() * c.value;
             }
         }),
@@ -608,7 +653,7 @@ fn volume<P: Phase + Send + Sync>(
                 prims.volumes.for_each_at_point(y, |_, v| {
                     evals += 1;
                     let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
-                    if let Some(c) = vp0d(&kmedium, &v.prim, seg, camera, visible) {
+                    if let Some(c) = vp0d(kmedium, &v.prim, seg, camera, visible) {
                         l += v.power() * c.value;
                     }
                 });
@@ -688,9 +733,11 @@ fn pt_volume<P: Phase>(
 
 /// The surface component: the first surface's emission and reflected radiance, times
 /// the camera transmittance `tr` to it.
-fn surface(
+#[allow(clippy::too_many_arguments)]
+fn surface<P: Phase>(
     scene: &Scene,
     settings: &Settings,
+    medium: &KMedium<P>,
     origin: DVec3,
     dir: DVec3,
     tr: f64,
@@ -714,53 +761,18 @@ fn surface(
         l += scene.materials[tri.material as usize].emission;
     }
     let inside = scene.in_medium(x);
-    let run = |rng: &mut Rng| match scene.medium {
-        Some(m) => match m.hg() {
-            Some(hg) => {
-                let km = KMedium::new(m.sigma_s.x, m.sigma_a.x, hg).expect("validated");
-                trace_from(
-                    scene,
-                    settings,
-                    &km,
-                    Vertex::Surface(hit.triangle),
-                    x,
-                    dir,
-                    0,
-                    inside,
-                    rng,
-                )
-            }
-            None => {
-                let km = KMedium::new(m.sigma_s.x, m.sigma_a.x, Isotropic).expect("validated");
-                trace_from(
-                    scene,
-                    settings,
-                    &km,
-                    Vertex::Surface(hit.triangle),
-                    x,
-                    dir,
-                    0,
-                    inside,
-                    rng,
-                )
-            }
-        },
-        None => {
-            let km = KMedium::new(0.0, 0.0, Isotropic).expect("vacuum");
-            trace_from(
-                scene,
-                settings,
-                &km,
-                Vertex::Surface(hit.triangle),
-                x,
-                dir,
-                0,
-                false,
-                rng,
-            )
-        }
-    };
-    (l + run(rng)) * tr
+    let reflected = trace_from(
+        scene,
+        settings,
+        medium,
+        Vertex::Surface(hit.triangle),
+        x,
+        dir,
+        0,
+        inside,
+        rng,
+    );
+    (l + reflected) * tr
 }
 
 /// A scattering vertex of a path traced from the camera.
