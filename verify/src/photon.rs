@@ -798,12 +798,13 @@ pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
 }
 
 /// Bytes per stored primitive by kind (kernel primitive, power, order, flag): points,
-/// beams, planes (the kernel's plane alone: see [`PlaneStore`]), volumes.
+/// beams, planes (the kernel's plane and its [`PlaneMeta`], without the blocker lists
+/// of 4 bytes a triangle: see [`PlaneStore`]), volumes.
 pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
     std::mem::size_of::<Stored<PhotonPoint>>(),
     std::mem::size_of::<Stored<PhotonBeam>>(),
-    std::mem::size_of::<PhotonPlane>(),
+    std::mem::size_of::<PhotonPlane>() + std::mem::size_of::<PlaneMeta>(),
     std::mem::size_of::<Stored<PhotonVolume>>(),
 ];
 
-const _: () = assert!(BYTES_PER_PRIMITIVE[2] <= 128);
+const _: () = assert!(std::mem::size_of::<PhotonPlane>() <= 128);
