@@ -711,6 +711,119 @@ fn point_distance_non_unit_direction() {
     });
 }
 
+/// Q-B1D of a thin slab (`r = 2.2e-68`) pierced perpendicularly through the plane's
+/// corner at `s = 49` (`fuzz/regressions/qb1d/corner-pierced-thin-slab`, one of the 36
+/// `vb`/`qb1d` crashes of the second session's reruns). The check compared with the
+/// global chord `[49 − r, 49 + r]`, which rounds to `[49, 49]` (closed form 0); the
+/// kernel integrates the local span `[−r, r]`. By hand: both edges have `y = 0`, so
+/// the plane is `y = 0`, `n̂ = ±ŷ`, `|w·n̂| = 1`; the ray `(72, −49, 72) + s ŷ` meets it
+/// at `s = 49` exactly, at the corner `p`; the normalised sine of `a = (−c, 0, −c)`,
+/// `b = (1, 0, 0)` is `|a × b|/(|a||b|) = c/(c√2) = 1/√2`. The chord is `[49 − r,
+/// 49 + r]`, on which `e^{−σ_t s}` is constant to 1e-68, so the value (any sampling,
+/// everything visible) is `σ_s² (1/4π) Φ/(2r/√2) · 2r e^{−49 σ_t} = σ_s² Φ √2
+/// e^{−49 σ_t}/(4π)` = 6.5143985161827225e21 (mpmath, 40 digits). The kernel is right;
+/// the check was wrong. (With `α = β = 0` exactly and rates 0 the corner is on the
+/// chord's boundary, so the corrected check only bounds this value from above.)
+#[test]
+fn qb1d_corner_pierced_thin_slab_hand_value() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let (sigma_s, sigma_a) = (0.8117523193359375, 2.53e-321);
+    let (weight, r) = (1.6525713061078766e40, 2.245966157650839e-68);
+    let c = 0.7071067811865475;
+    let plane = PhotonPlane::new(
+        DVec3::new(72.0, 0.0, 72.0),
+        Edge::short(DVec3::new(-c, 0.0, -c), 28.0),
+        Edge::short(DVec3::X, 0.3906097412109375),
+        weight,
+    )
+    .unwrap();
+    let seg = Segment::new(
+        DVec3::new(72.0, -49.0, 72.0),
+        DVec3::Y,
+        0.2827606201171875,
+        8.738266939901992e25,
+    )
+    .unwrap();
+    let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    let sigma_t = sigma_s + sigma_a;
+    let want = sigma_s * sigma_s * weight * std::f64::consts::SQRT_2 * (-49.0 * sigma_t).exp()
+        / (4.0 * std::f64::consts::PI);
+    // The fuzz checks' value bound for an exponent of 49 σ_t ≈ 40.
+    let tol = checks::tolerance::FUZZ_VALUE_ULPS * checks::tolerance::EPS * (1.0 + 49.0 * sigma_t);
+    for (u, sampling) in [
+        (
+            &[0.2116851806640625, 0.0008697509765625][..],
+            ChordSampling::Naive,
+        ),
+        (
+            &[0.2116851806640625, 0.9999847412109375][..],
+            ChordSampling::ControlVariate,
+        ),
+    ] {
+        let got = qb1d(&medium, &plane, &seg, r, u, sampling, |_, _, _| true)
+            .expect("the ray crosses the slab");
+        assert!(
+            (got.value - want).abs() <= tol * want,
+            "qb1d {sampling:?}: {:?}, expected {want:?} (chord {:?})",
+            got.value,
+            got.chord
+        );
+    }
+}
+
+/// The check's local chord reference (`checks::local_chord_ref`), by hand. A slab
+/// `|h| ≤ r`, `r = 2^-200`, crossed perpendicularly at `s = 49` (`h = σ` about
+/// `s_c = 49`): the chord is `[−r, r]` exactly, its length known to `2ρ + 64ε`
+/// (1.4e-14) relative though `a` carries 1e-14 absolute (the two faces share it), while the global ends `49 ± r`
+/// both round to 49. Clipped by the segment's end at `s = 49` the length `r` is
+/// uncertain by `a`'s error over the rate (`≥ 1e-14`, far above `r`). A coordinate
+/// constant along the segment and exactly on its bound leaves only an upper bound
+/// (`partial`).
+#[test]
+fn local_chord_reference_by_hand() {
+    let r = 2f64.powi(-200);
+    let seg = |s_max: f64| SegCase {
+        o: DVec3::ZERO,
+        w: DVec3::X,
+        s_min: 0.0,
+        s_max,
+    };
+    let slab = checks::LocalConstraint {
+        a: 0.0,
+        a_err: 1e-14,
+        rate: 1.0,
+        rate_err: 1e-16,
+        lo: -r,
+        hi: r,
+    };
+    let full = checks::local_chord_ref(&seg(100.0), 49.0, &[slab]);
+    assert!(
+        full.lo == -r && full.hi == r && !full.partial && full.len_err <= 1e-13 * 2.0 * r,
+        "{full:?}"
+    );
+    assert_eq!((49.0 + r) - (49.0 - r), 0.0, "the global length is lost");
+    let clipped = checks::local_chord_ref(&seg(49.0), 49.0, &[slab]);
+    assert!(
+        clipped.lo == -r && clipped.hi == 0.0 && clipped.len_err >= 1e-14,
+        "{clipped:?}"
+    );
+    let on_face = checks::LocalConstraint {
+        a: 0.0,
+        a_err: 1e-18,
+        rate: 0.0,
+        rate_err: 1e-20,
+        lo: 0.0,
+        hi: 1.0,
+    };
+    let grazing = checks::local_chord_ref(&seg(100.0), 49.0, &[slab, on_face]);
+    assert!(
+        grazing.partial && grazing.lo == -r && grazing.hi == r,
+        "{grazing:?}"
+    );
+}
+
 // ------------------------------------------------------------------------------------
 // The checks can fail
 // ------------------------------------------------------------------------------------

@@ -2021,6 +2021,176 @@ fn value_rel(exponent_terms: f64, extra: f64) -> f64 {
     FUZZ_VALUE_ULPS * EPS * (1.0 + exponent_terms) + extra
 }
 
+/// One constraint `lo ≤ a + rate · σ ≤ hi` of a chord in a local parameter `σ`: the
+/// coordinate `a` at `σ = 0` with absolute error `a_err`, its rate with absolute error
+/// `rate_err`.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalConstraint {
+    /// The coordinate at `σ = 0`.
+    pub a: f64,
+    /// Its absolute error bound.
+    pub a_err: f64,
+    /// Its rate along the segment.
+    pub rate: f64,
+    /// The rate's absolute error bound.
+    pub rate_err: f64,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// The check's own chord in `σ = s − s_c` (see [`local_chord_ref`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LocalRef {
+    /// The chord `[lo, hi]` in `σ` (`hi ≥ lo`; `hi = lo` if the constraints are
+    /// disjoint).
+    pub lo: f64,
+    /// Its upper end.
+    pub hi: f64,
+    /// Error bound of the length `hi − lo` (`∞` where it is not determined).
+    pub len_err: f64,
+    /// Error bound of the position of either end.
+    pub pos_err: f64,
+    /// A nearly parallel constraint is within error of its bound on the chord: the
+    /// true chord is some sub-interval of `[lo, hi]` (a constraint only shrinks it),
+    /// so a value over it is only bounded above.
+    pub partial: bool,
+}
+
+impl LocalRef {
+    /// `hi − lo`.
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.hi - self.lo
+    }
+
+    fn lerp(&self, u: f64) -> f64 {
+        self.lo + (self.hi - self.lo) * u
+    }
+}
+
+/// The chord of the segment through the constraints, in the local parameter
+/// `σ = s − s_c` about a point `s_c` near it, written independently of the crate's
+/// `LocalChord`, with an error bound for its **length** derived from the chord's
+/// conditioning.
+///
+/// Why local: a chord at `s ≈ 71` of length 1e-14, or at `s ≈ 49` of length 4e-68,
+/// has global ends `s±` that are the local ends rounded to the ulp of `s`, so
+/// `s+ − s−` is off by up to `ε (|s−| + |s+|)` — all of the length. The crate's
+/// kernels integrate over the local span; the reference must be as resolved.
+///
+/// The bound. A face crossing of constraint `k` is `σ = (bound − a)/rate`; `a` errs by
+/// `a_err` (the rounding of the point `q + w s_c` and of the dual vectors, i.e. the
+/// coordinate tolerance of the predicate at `s_c`), `rate` by `ρ = rate_err/|rate|`
+/// relative, so the crossing errs by `a_err/|rate| + 2ρ|σ|` (`ρ < 1/2`; for larger `ρ`
+/// it is undetermined) plus a few ε of `|σ|`. A segment end `s_min − s_c` is one
+/// rounding. Then:
+///
+/// - both ends are the two faces of one constraint, and no other candidate end is
+///   within error of either: the shared `a` cancels, the length `(hi − lo)/|rate|`
+///   errs only by `2ρ` relative plus the rounding of `hi − a` and `lo − a` (the slab
+///   of Q-B1D: `2r/|w·n̂|` whatever `s`);
+/// - otherwise the length errs by the sum of its ends' errors, each end's error being
+///   the largest among the candidates within error of it (the max/min picking the end
+///   is 1-Lipschitz, so a near tie can only pass that error on). A face crossing
+///   against a segment end or another pair's face is then uncertain by the position's
+///   rounding over the rate, `ε X / |rate|`: a chord of the size of that uncertainty
+///   (a segment running along an edge of the box) has an undetermined length, and no
+///   value is compared there.
+///
+/// A constraint whose rate is within `2 rate_err` of 0 binds nowhere on the chord of
+/// the others if `a` is inside by more than `a_err + (|rate| + rate_err) max|σ|`
+/// there; else (in the band: a segment through a corner, along an edge, on a face)
+/// a tilt by the rate's error may move its crossing anywhere along the chord, and the
+/// true chord is only known to lie inside the others' (`partial`: the value is then
+/// bounded above only).
+#[must_use]
+pub fn local_chord_ref(seg: &SegCase, s_c: f64, cons: &[LocalConstraint]) -> LocalRef {
+    const NONE: usize = usize::MAX;
+    let k_eps = FUZZ_COORD_ULPS * EPS;
+    let undetermined = LocalRef {
+        lo: 0.0,
+        hi: 0.0,
+        len_err: f64::INFINITY,
+        pos_err: f64::INFINITY,
+        partial: true,
+    };
+    // (σ, error, constraint index) of every candidate lower and upper end.
+    let (first, last) = (seg.s_min - s_c, seg.s_max - s_c);
+    let mut lower = vec![(first, k_eps * first.abs(), NONE)];
+    let mut upper = vec![(last, k_eps * last.abs(), NONE)];
+    // How far from `σ = 0` the nearly parallel constraints certainly hold.
+    let mut reach = f64::INFINITY;
+    for (k, c) in cons.iter().enumerate() {
+        let rho = c.rate_err / c.rate.abs();
+        if !(rho < 0.5) {
+            // The true rate may be 0 or of either sign, `|rate| + rate_err` at most:
+            // the faces are crossed at `|σ| ≥ (margin − a_err)/(|rate| + rate_err)` if
+            // at all; checked against the chord of the other constraints below.
+            let margin = (c.a - c.lo).min(c.hi - c.a) - c.a_err;
+            if margin > 0.0 {
+                reach = reach.min(margin / (c.rate.abs() + c.rate_err));
+            } else if c.lo - c.a_err <= c.a && c.a <= c.hi + c.a_err {
+                // In the band: it may cut the chord anywhere, or not at all.
+                reach = 0.0;
+            } else {
+                return undetermined;
+            }
+            continue;
+        }
+        let inv = 1.0 / c.rate;
+        let (x, y) = ((c.lo - c.a) * inv, (c.hi - c.a) * inv);
+        let err = |s: f64| c.a_err * inv.abs() + (2.0 * rho + k_eps) * s.abs();
+        let (l, u) = if x <= y { (x, y) } else { (y, x) };
+        lower.push((l, err(l), k));
+        upper.push((u, err(u), k));
+    }
+    let pick = |cands: &[(f64, f64, usize)], better: fn(f64, f64) -> bool| {
+        let mut best = cands[0];
+        for &c in &cands[1..] {
+            if better(c.0, best.0) {
+                best = c;
+            }
+        }
+        best
+    };
+    let lo = pick(&lower, |a, b| a > b);
+    let hi = pick(&upper, |a, b| a < b);
+    let partial = !(reach > (lo.0.abs() + lo.1).max(hi.0.abs() + hi.1));
+    // The candidates within error of an end: their largest error, and whether the
+    // end's constraint is the only one among them.
+    let contenders = |cands: &[(f64, f64, usize)], end: (f64, f64, usize)| {
+        let near: Vec<_> = cands
+            .iter()
+            .filter(|c| (c.0 - end.0).abs() <= c.1 + end.1)
+            .collect();
+        let err = near.iter().map(|c| c.1).fold(0.0, f64::max);
+        (err, near.iter().all(|c| c.2 == end.2))
+    };
+    let (e_lo, lo_alone) = contenders(&lower, lo);
+    let (e_hi, hi_alone) = contenders(&upper, hi);
+    let len = (hi.0 - lo.0).max(0.0);
+    let len_err = if lo.2 != NONE && lo.2 == hi.2 && lo_alone && hi_alone {
+        let c = cons[lo.2];
+        let inv = 1.0 / c.rate.abs();
+        len * 2.0 * (c.rate_err * inv) + k_eps * inv * ((c.hi - c.a).abs() + (c.lo - c.a).abs())
+    } else {
+        e_lo + e_hi + k_eps * (lo.0.abs() + hi.0.abs())
+    };
+    LocalRef {
+        lo: lo.0,
+        hi: lo.0 + len,
+        len_err: if len_err.is_nan() {
+            f64::INFINITY
+        } else {
+            len_err
+        },
+        pos_err: e_lo.max(e_hi),
+        partial,
+    }
+}
+
 // ------------------------------------------------------------------------------------
 // P-B3D
 // ------------------------------------------------------------------------------------
@@ -2770,40 +2940,79 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     // The independent closed form with everything visible.
     let sigma_t = case.medium.sigma_s + case.medium.sigma_a;
     let (ka, kb) = (case.a.decay * case.a.length, case.b.decay * case.b.length);
-    let exponent_at = |s: f64| {
-        let co = f.coords(q + case.seg.w * s);
-        sigma_t * s + ka * co.0 + kb * co.1
-    };
-    let (s0, s1) = (sl.chord.s_minus, sl.chord.s_plus);
-    let (e0, e1) = (exponent_at(s0), exponent_at(s1));
     let prefactor = case.medium.sigma_s.powi(2) * ISO * case.weight / (2.0 * r * f.sin);
-    let integral = exp_affine_integral(e0, e1, s0, s1);
-    let full = prefactor * integral;
-    if !factors_ok(&[
-        case.medium.sigma_s,
-        case.weight,
-        1.0 / (2.0 * r * f.sin),
-        integral,
-        (-e0).exp(),
-        (-e1).exp(),
-    ]) {
-        return;
-    }
-    let co0 = f.coords(q + case.seg.w * s0);
-    let (ta, tb, _) = f.tols(q, x_scale(q, s0), co0);
-    // The bound is the problem's conditioning: the exponent's terms on the chord. (The
-    // routine integrates from a local reference `s_ref` at the plane's centre; where
-    // that is far from the chord it loses accuracy beyond this bound, a crate issue
-    // kept in fuzz/regressions/qb1d and tests/fuzz_replay.rs.)
-    let rel = value_rel(
-        e0.abs() + e1.abs(),
-        FUZZ_COORD_ULPS * EPS / f.sin + ka.abs() * ta + kb.abs() * tb,
-    );
-    if !(rel <= FUZZ_VALUE_MAX_REL) {
+    if !factors_ok(&[case.medium.sigma_s, case.weight, 1.0 / (2.0 * r * f.sin)]) {
         return;
     }
     let all_visible = (0..u.len()).all(|i| vis.answer(i));
+    // The reference over the check's own local chord (see `local_chord_ref`): the
+    // prism `0 ≤ α, β ≤ 1`, `|h| ≤ r` in `σ = s − s_c` about the chord's midpoint,
+    // the exponent affine in `σ`. The global `s+ − s−` is not used: it carries the
+    // ulps of `s±` (a slab of `r = 2e-68` at `s = 49` has global length 0).
+    let s_c = sl.chord.lerp(0.5);
+    let co_c = f.coords(q + case.seg.w * s_c);
+    let (ta, tb, th) = f.tols(q, x_scale(q, s_c), co_c);
+    let cw = f.coords(case.seg.w);
+    let unit = case.seg.unit_err();
+    let (ra_err, rb_err) = (
+        coord_tol(1.0, f.la, f.sin, cw.0) + unit * cw.0.abs(),
+        coord_tol(1.0, f.lb, f.sin, cw.1) + unit * cw.1.abs(),
+    );
+    let unit_slab = |a: f64, a_err: f64, rate: f64, rate_err: f64| LocalConstraint {
+        a,
+        a_err,
+        rate,
+        rate_err,
+        lo: 0.0,
+        hi: 1.0,
+    };
+    let lr = local_chord_ref(
+        &case.seg,
+        s_c,
+        &[
+            unit_slab(co_c.0, ta, cw.0, ra_err),
+            unit_slab(co_c.1, tb, cw.1, rb_err),
+            LocalConstraint {
+                a: co_c.2,
+                a_err: th,
+                rate: cw.2,
+                rate_err: f.rate_tol() + unit,
+                lo: -r,
+                hi: r,
+            },
+        ],
+    );
+    let e_c = sigma_t * s_c + ka * co_c.0 + kb * co_c.1;
+    let rate_e = sigma_t + ka * cw.0 + kb * cw.1;
+    let (e0, e1) = (e_c + rate_e * lr.lo, e_c + rate_e * lr.hi);
+    let integral = exp_affine_integral(e0, e1, lr.lo, lr.hi);
+    let full = prefactor * integral;
+    // The bound is the problem's conditioning: the exponent's terms on the chord (as
+    // before), plus the local length's relative error, the ends' position error
+    // through the exponent's rate, and the rates' errors over the chord's σ.
+    let rel = value_rel(
+        e0.abs() + e1.abs(),
+        FUZZ_COORD_ULPS * EPS / f.sin + ka.abs() * ta + kb.abs() * tb,
+    ) + lr.len_err / lr.length()
+        + rate_e.abs() * (2.0 * lr.pos_err + lr.len_err)
+        + (ka.abs() * ra_err + kb.abs() * rb_err) * (lr.lo.abs() + lr.hi.abs());
+    if !(rel <= FUZZ_VALUE_MAX_REL)
+        || !factors_ok(&[integral, (-e0).exp(), (-e1).exp(), lr.length()])
+    {
+        return;
+    }
+    // A partial chord bounds the value above: the closed form over it (control
+    // variate), or its length times the largest `T Tr` on it (naive).
+    let upper = match sampling {
+        ChordSampling::ControlVariate => full,
+        ChordSampling::Naive => prefactor * lr.length() * (-e0.min(e1)).exp(),
+    };
     match sampling {
+        _ if lr.partial => assert!(
+            !(c.value > upper * (1.0 + rel) + f64::MIN_POSITIVE) || !(upper < FUZZ_MAX_MAGNITUDE),
+            "qb1d {:?} exceeds {upper:?}, its bound over the chord that contains the true one (rel bound {rel:e})\n{case:?}",
+            c.value
+        ),
         ChordSampling::ControlVariate if all_visible => assert!(
             value_close(c.value, full, rel),
             "qb1d control variate, all visible: {:?} differs from the closed form {full:?} (rel bound {rel:e})\n{case:?}",
@@ -2822,10 +3031,10 @@ pub fn check_qb1d(case: &PlaneEstCase) {
                 .iter()
                 .enumerate()
                 .filter(|&(i, _)| vis.answer(i))
-                .map(|(_, &ui)| (-exponent_at(sl.chord.lerp(ui))).exp())
+                .map(|(_, &ui)| (-(e_c + rate_e * lr.lerp(ui))).exp())
                 .sum::<f64>()
                 * prefactor
-                * sl.chord.length()
+                * lr.length()
                 / n;
             let rel = rel + value_rel(e0.abs().max(e1.abs()), 0.0);
             assert!(
@@ -3085,7 +3294,6 @@ pub fn check_vb(case: &VolumeEstCase) {
     let (s0, s1) = (b.chord.s_minus, b.chord.s_plus);
     let (e0, e1) = (exponent_at(s0), exponent_at(s1));
     let integral = exp_affine_integral(e0, e1, s0, s1);
-    let full = prefactor * integral;
     if !factors_ok(&[
         case.medium.sigma_s,
         case.weight,
@@ -3105,16 +3313,65 @@ pub fn check_vb(case: &VolumeEstCase) {
         return;
     }
     let all_visible = visible_i.iter().all(|&v| v);
+    // The control variate and naive references over the check's own local chord (see
+    // `local_chord_ref`): the three slabs `0 ≤ coordinate ≤ 1` in `σ = s − s_c` about
+    // the chord's midpoint, the exponent affine in `σ`. (`integral` and `rel` above, over
+    // the global chord, stay the gate and V-P0D's bound; the comparisons use these.)
+    let s_c = b.chord.lerp(0.5);
+    let co_c = f.coords(q + case.seg.w * s_c);
+    let t_c = f.tols(q, x_scale(q, s_c), co_c);
+    let cw = f.coords(case.seg.w);
+    let unit = case.seg.unit_err();
+    let rate_err =
+        [0, 1, 2].map(|i| coord_tol(1.0, f.len[i], f.d_norm, cw[i]) + unit * cw[i].abs());
+    let lr = local_chord_ref(
+        &case.seg,
+        s_c,
+        &[0, 1, 2].map(|i| LocalConstraint {
+            a: co_c[i],
+            a_err: t_c[i],
+            rate: cw[i],
+            rate_err: rate_err[i],
+            lo: 0.0,
+            hi: 1.0,
+        }),
+    );
+    let e_c = sigma_t * s_c + (0..3).map(|i| k[i] * co_c[i]).sum::<f64>();
+    let rate_e = sigma_t + (0..3).map(|i| k[i] * cw[i]).sum::<f64>();
+    let (l0, l1) = (e_c + rate_e * lr.lo, e_c + rate_e * lr.hi);
+    let local_integral = exp_affine_integral(l0, l1, lr.lo, lr.hi);
+    let full_l = prefactor * local_integral;
+    // As for qb1d: the exponent's terms, the local length's relative error, the ends'
+    // position error through the exponent's rate, the rates' errors over σ.
+    let rel_l = value_rel(
+        l0.abs() + l1.abs(),
+        FUZZ_COORD_ULPS * EPS / f.d_norm + (0..3).map(|i| k[i].abs() * t_c[i]).sum::<f64>(),
+    ) + lr.len_err / lr.length()
+        + rate_e.abs() * (2.0 * lr.pos_err + lr.len_err)
+        + (0..3).map(|i| k[i].abs() * rate_err[i]).sum::<f64>() * (lr.lo.abs() + lr.hi.abs());
+    let judge_value = rel_l <= FUZZ_VALUE_MAX_REL
+        && factors_ok(&[local_integral, (-l0).exp(), (-l1).exp(), lr.length()]);
+    let upper = match sampling {
+        ChordSampling::ControlVariate => full_l,
+        ChordSampling::Naive => prefactor * lr.length() * (-l0.min(l1)).exp(),
+    };
     match sampling {
+        _ if !judge_value => {}
+        // As for qb1d: a partial chord bounds the value above.
+        _ if lr.partial => assert!(
+            !(c.value > upper * (1.0 + rel_l) + f64::MIN_POSITIVE) || !(upper < FUZZ_MAX_MAGNITUDE),
+            "vb {:?} exceeds {upper:?}, its bound over the chord that contains the true one (rel bound {rel_l:e})\n{case:?}",
+            c.value
+        ),
         ChordSampling::ControlVariate if all_visible => assert!(
-            value_close(c.value, full, rel),
-            "vb control variate, all visible: {:?} differs from the closed form {full:?} (rel bound {rel:e})\n{case:?}",
+            value_close(c.value, full_l, rel_l),
+            "vb control variate, all visible: {:?} differs from the closed form {full_l:?} (rel bound {rel_l:e})\n{case:?}",
             c.value
         ),
         ChordSampling::ControlVariate => assert!(
-            !(c.value > full * (1.0 + rel) + f64::MIN_POSITIVE)
-                || !(full.abs() < FUZZ_MAX_MAGNITUDE),
-            "vb control variate with occlusion {:?} exceeds the unoccluded {full:?}\n{case:?}",
+            !(c.value > full_l * (1.0 + rel_l) + f64::MIN_POSITIVE)
+                || !(full_l.abs() < FUZZ_MAX_MAGNITUDE),
+            "vb control variate with occlusion {:?} exceeds the unoccluded {full_l:?}\n{case:?}",
             c.value
         ),
         ChordSampling::Naive => {
@@ -3122,12 +3379,12 @@ pub fn check_vb(case: &VolumeEstCase) {
                 .iter()
                 .zip(&visible_i)
                 .filter(|&(_, &v)| v)
-                .map(|(&ui, _)| (-exponent_at(b.chord.lerp(ui))).exp())
+                .map(|(&ui, _)| (-(e_c + rate_e * lr.lerp(ui))).exp())
                 .sum::<f64>()
                 * prefactor
-                * b.chord.length()
+                * lr.length()
                 / u.len() as f64;
-            let rel = rel + value_rel(e0.abs().max(e1.abs()), 0.0);
+            let rel = rel_l + value_rel(l0.abs().max(l1.abs()), 0.0);
             assert!(
                 value_close(c.value, want, rel),
                 "vb naive {:?} differs from {want:?} (rel bound {rel:e})\n{case:?}",
