@@ -869,3 +869,53 @@ fn ball_check_rejects_wrong_chords() {
         );
     }
 }
+
+/// **Crate bug, open** (found by this session's 300-second `qb1d` rerun once the check
+/// compared with its own local chord: 24 of its 27 crashes are "naive 0.0 differs",
+/// the old global-chord check had compared 0 with 0). `qb1d` measures its chord in
+/// `σ = s − s_ref` with `s_ref` the foot of the perpendicular from the plane's anchor,
+/// not the crossing, so a thin slab crossed away from `s_ref` has its span
+/// `(±r − h(s_ref))/(w·n̂)` rounded to the ulp of `h(s_ref)/(w·n̂)`: its length is lost
+/// once `r < ε |h(s_ref)|`. By hand: the plane `y = 0` (edges `10 x̂`, `10 ẑ`, sine 1,
+/// corner at the origin), the ray `(0, −1, 0) + s (1, 1, 0)/√2` crosses it at
+/// `s = √2` with `|w·n̂| = 1/√2`; the chord has length `2r √2`, so with `σ_s = 1`,
+/// `σ_a = 0`, `Φ = 1`, everything visible, any sampling, the value is
+/// `(1/4π) Φ/(2r) · 2r√2 e^{−√2} = √2 e^{−√2}/(4π) = 0.02736024534274465` for every
+/// small `r`. Observed: 0.0268 (r = 1e-15), 0.0322 (1e-16), 0.0 (r ≤ 1e-17; the
+/// reported chord is `[√2, √2]`). Kept out of the default suite until src/ is fixed:
+/// `cargo test --test fuzz_replay -- --ignored`.
+#[test]
+#[ignore = "open crate bug: qb1d loses a thin slab's local length away from s_ref"]
+fn qb1d_thin_slab_crossed_away_from_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let plane = PhotonPlane::new(
+        DVec3::ZERO,
+        Edge::short(DVec3::X, 10.0),
+        Edge::short(DVec3::Z, 10.0),
+        1.0,
+    )
+    .unwrap();
+    let w = DVec3::new(1.0, 1.0, 0.0) / 2f64.sqrt();
+    let seg = Segment::new(DVec3::new(0.0, -1.0, 0.0), w, 0.0, 3.0).unwrap();
+    let medium = Medium::new(1.0, 0.0, Isotropic).unwrap();
+    let want =
+        std::f64::consts::SQRT_2 * (-std::f64::consts::SQRT_2).exp() / (4.0 * std::f64::consts::PI);
+    // The fuzz checks' value bound for an exponent of √2; the O(r) terms are far below.
+    let tol = checks::tolerance::FUZZ_VALUE_ULPS
+        * checks::tolerance::EPS
+        * (1.0 + std::f64::consts::SQRT_2);
+    for r in [1e-15, 1e-16, 1e-17, 1e-20] {
+        for sampling in [ChordSampling::Naive, ChordSampling::ControlVariate] {
+            let c = qb1d(&medium, &plane, &seg, r, &[0.5], sampling, |_, _, _| true)
+                .expect("the ray crosses the slab");
+            assert!(
+                (c.value - want).abs() <= tol * want,
+                "qb1d r = {r:e} {sampling:?}: {:?}, expected {want:?} (chord {:?})",
+                c.value,
+                c.chord
+            );
+        }
+    }
+}
