@@ -344,7 +344,9 @@ impl Affine {
 /// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
 /// them. 104 bytes, so a photon plane fits in 128. Queries refer to the point of the
 /// segment nearest `p`, clamped into the segment's range, so a plane much larger than
-/// the segment is measured from the part of it near the segment.
+/// the segment is measured from the part of it near the segment; a slab chord whose
+/// slab does not contain that point is referred to the plane crossing instead, so a
+/// slab far thinner than its distance from it keeps its length.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -540,7 +542,20 @@ impl Parallelogram {
         if !crate::math::is_positive_finite(r) {
             return None;
         }
-        let (s_ref, h) = seg.local_frame_clamped(self.origin);
+        let (s_foot, h_foot) = seg.local_frame_clamped(self.origin);
+        let h_n = h_foot.dot(self.normal);
+        // A foot outside the slab (|h| > r) leaves the chord within r / |w_c·n̂| of the
+        // plane crossing and farther from the foot: referred to the foot, its ends are
+        // rounded to the ulp of h / (w_c·n̂) and a slab thinner than ε |h| loses its
+        // length. Referred to the crossing (clamped into the segment) they are within
+        // r / |w_c·n̂| of the reference. A segment parallel to the plane and outside the
+        // slab gives an infinite crossing, clamped to an end: the chord is empty anyway.
+        let (s_ref, h) = if h_n.abs() > r {
+            let s_cross = seg.clamp(s_foot - h_n / seg.dir.dot(self.normal));
+            (s_cross, (seg.origin - self.origin) + seg.dir * s_cross)
+        } else {
+            (s_foot, h_foot)
+        };
         let height = Affine::along(seg, h, self.normal);
         let (alpha, beta) = self.local_coordinates(seg, h);
         let local = seg.clip(

@@ -870,22 +870,25 @@ fn ball_check_rejects_wrong_chords() {
     }
 }
 
-/// **Crate bug, open** (found by this session's 300-second `qb1d` rerun once the check
-/// compared with its own local chord: 24 of its 27 crashes are "naive 0.0 differs",
-/// the old global-chord check had compared 0 with 0). `qb1d` measures its chord in
-/// `σ = s − s_ref` with `s_ref` the foot of the perpendicular from the plane's anchor,
-/// not the crossing, so a thin slab crossed away from `s_ref` has its span
-/// `(±r − h(s_ref))/(w·n̂)` rounded to the ulp of `h(s_ref)/(w·n̂)`: its length is lost
-/// once `r < ε |h(s_ref)|`. By hand: the plane `y = 0` (edges `10 x̂`, `10 ẑ`, sine 1,
-/// corner at the origin), the ray `(0, −1, 0) + s (1, 1, 0)/√2` crosses it at
-/// `s = √2` with `|w·n̂| = 1/√2`; the chord has length `2r √2`, so with `σ_s = 1`,
-/// `σ_a = 0`, `Φ = 1`, everything visible, any sampling, the value is
-/// `(1/4π) Φ/(2r) · 2r√2 e^{−√2} = √2 e^{−√2}/(4π) = 0.02736024534274465` for every
-/// small `r`. Observed: 0.0268 (r = 1e-15), 0.0322 (1e-16), 0.0 (r ≤ 1e-17; the
-/// reported chord is `[√2, √2]`). Kept out of the default suite until src/ is fixed:
-/// `cargo test --test fuzz_replay -- --ignored`.
+/// Found by the 300-second `qb1d` rerun once the check compared with its own local
+/// chord (24 of its 27 crashes: "naive 0.0 differs"; the old global-chord check had
+/// compared 0 with 0), fixed by referring a slab chord to the plane crossing when the
+/// foot of the perpendicular from the plane's corner lies outside the slab. Before,
+/// a thin slab crossed away from that foot had its span `(±r − h(s_ref))/(w·n̂)`
+/// rounded to the ulp of `h(s_ref)/(w·n̂)` and lost its length once `r < ε |h(s_ref)|`.
+/// By hand: the plane `y = 0` (edges `10 x̂`, `10 ẑ`, sine 1, corner at the origin),
+/// the ray `(0, −1, 0) + s (1, 1, 0)/√2` crosses it at `s = √2` with `|w·n̂| = 1/√2`;
+/// the chord has length `2r √2`, so with `σ_s = 1`, `σ_a = 0`, `Φ = 1`, everything
+/// visible, any sampling, the value is `(1/4π) Φ/(2r) · 2r√2 e^{−√2} =
+/// √2 e^{−√2}/(4π) = 0.02736024534274465` for every small `r`. Observed before the fix:
+/// 0.0268 (r = 1e-15), 0.0322 (1e-16), 0.0 (r ≤ 1e-17).
+///
+/// The limit that remains: the reference is a double, within half an ulp of the true
+/// crossing, so the height there is known to `δ ≈ ε (|o − p| + |s w|)` (here ≈ 2.2e-16)
+/// and the chord's ends `(±r − h)/(w·n̂)` to `ε δ/|w·n̂|`: the length's relative error is
+/// about `ε δ / r`, a few ε while `r ≳ δ`, and 2e-12 at `r = 1e-20` (a chord 10⁴ times
+/// shorter than the ulp of its own position). Checked against that bound below.
 #[test]
-#[ignore = "open crate bug: qb1d loses a thin slab's local length away from s_ref"]
 fn qb1d_thin_slab_crossed_away_from_reference() {
     use photon_kernels::control_variate::ChordSampling;
     use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
@@ -907,11 +910,14 @@ fn qb1d_thin_slab_crossed_away_from_reference() {
         * checks::tolerance::EPS
         * (1.0 + std::f64::consts::SQRT_2);
     for r in [1e-15, 1e-16, 1e-17, 1e-20] {
+        // δ: the height at the crossing is computed from |o − p| = 1 and |s w| = √2.
+        let delta = checks::tolerance::EPS * (1.0 + std::f64::consts::SQRT_2);
+        let bound = tol + 4.0 * checks::tolerance::EPS * delta / r;
         for sampling in [ChordSampling::Naive, ChordSampling::ControlVariate] {
             let c = qb1d(&medium, &plane, &seg, r, &[0.5], sampling, |_, _, _| true)
                 .expect("the ray crosses the slab");
             assert!(
-                (c.value - want).abs() <= tol * want,
+                (c.value - want).abs() <= bound * want,
                 "qb1d r = {r:e} {sampling:?}: {:?}, expected {want:?} (chord {:?})",
                 c.value,
                 c.chord
