@@ -15,6 +15,13 @@ use glam::DVec3;
 /// about 4 correct digits.
 pub const DEGENERACY_THRESHOLD: f64 = 1e-12;
 
+/// A slab chord is referred to the plane crossing instead of the corner's foot when the
+/// foot's height exceeds this many slab half-widths `r`: below it the chord's length
+/// loses at most `log2(SLAB_REREFERENCE)` bits (a relative error under `2^10 ε`), and a
+/// renderer's slabs (`r` about 1 % of the scene, heights up to the scene's size) never
+/// pay for the division the crossing costs.
+const SLAB_REREFERENCE: f64 = 1024.0;
+
 /// A camera segment `y(s) = o + s w_c`, `s ∈ [s_min, s_max]`, with `w_c` unit and
 /// pointing away from the camera.
 ///
@@ -535,7 +542,13 @@ impl Parallelogram {
     ///
     /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a
     /// face gives all of its range or nothing. The chord length of a grazing ray is
-    /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad.
+    /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad. The chord is
+    /// measured from the foot of the perpendicular from `p` (clamped into the
+    /// segment), or from the plane crossing when that foot is more than 1024 `r` from
+    /// the plane, so its length has relative error below `2^10 ε` for any slab
+    /// thickness, down to chords shorter than the ulp of their own position, where the
+    /// reference's rounding `δ` (about `ε (|o − p| + |s w_c|)` in height) leaves
+    /// `ε δ / r`.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -544,13 +557,14 @@ impl Parallelogram {
         }
         let (s_foot, h_foot) = seg.local_frame_clamped(self.origin);
         let h_n = h_foot.dot(self.normal);
-        // A foot outside the slab (|h| > r) leaves the chord within r / |w_c·n̂| of the
-        // plane crossing and farther from the foot: referred to the foot, its ends are
-        // rounded to the ulp of h / (w_c·n̂) and a slab thinner than ε |h| loses its
-        // length. Referred to the crossing (clamped into the segment) they are within
-        // r / |w_c·n̂| of the reference. A segment parallel to the plane and outside the
-        // slab gives an infinite crossing, clamped to an end: the chord is empty anyway.
-        let (s_ref, h) = if h_n.abs() > r {
+        // A foot far outside the slab (|h| ≫ r) leaves the chord within r / |w_c·n̂| of
+        // the plane crossing and far from the foot: referred to the foot, its ends are
+        // rounded to the ulp of h / (w_c·n̂), a relative error ε |h| / r of its length
+        // (all of it once r < ε |h|). Referred to the crossing (clamped into the
+        // segment) they are within r / |w_c·n̂| of the reference. A segment parallel to
+        // the plane and outside the slab gives an infinite crossing, clamped to an end:
+        // the chord is empty anyway.
+        let (s_ref, h) = if h_n.abs() > SLAB_REREFERENCE * r {
             let s_cross = seg.clamp(s_foot - h_n / seg.dir.dot(self.normal));
             (s_cross, (seg.origin - self.origin) + seg.dir * s_cross)
         } else {
