@@ -142,10 +142,13 @@ pub fn render_observed(
     let start = Instant::now();
     let bar = progress(options);
     let mut last_radius = settings.radius;
+    // The time at the end of the last pass: what the observer saw is what ends the
+    // render, so an observer waiting for the budget's last second is always called.
+    let mut elapsed = 0.0;
     loop {
         let done = match options.budget {
             Budget::Passes(k) => passes >= k,
-            Budget::Seconds(s) => passes > 0 && start.elapsed().as_secs_f64() >= s,
+            Budget::Seconds(s) => passes > 0 && elapsed >= s,
         };
         if done || stop.load(Ordering::Relaxed) {
             break;
@@ -165,17 +168,16 @@ pub fn render_observed(
         }
         accumulate(&mut totals, &stats);
         passes += 1;
+        elapsed = start.elapsed().as_secs_f64();
         let more = observe(Progress {
             passes,
-            seconds: start.elapsed().as_secs_f64(),
+            seconds: elapsed,
             sum: &sum,
             sum_sq: &sum_sq,
         });
         match options.budget {
             Budget::Passes(k) => bar.set_position(passes * 100 / k.max(1)),
-            Budget::Seconds(s) => {
-                bar.set_position((start.elapsed().as_secs_f64() / s * 100.0).min(100.0) as u64)
-            }
+            Budget::Seconds(s) => bar.set_position((elapsed / s * 100.0).min(100.0) as u64),
         }
         if !more {
             break;
