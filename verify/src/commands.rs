@@ -209,16 +209,20 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
+/// Parses `--resolution WxH`, sides in `1..=16384`.
+pub fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
+    s.split_once('x')
+        .and_then(|(w, h)| Some([w.parse::<u32>().ok()?, h.parse::<u32>().ok()?]))
+        .filter(|r| r.iter().all(|v| (1..=16384).contains(v)))
+        .ok_or_else(|| format!("--resolution: `{s}` is not WxH with sides in 1..=16384"))
+}
+
 /// Runs `render`.
 pub fn render(args: RenderArgs) -> Result<(), String> {
     let name = args.scene.as_deref().unwrap_or(scene::DEFAULT_SCENE);
     let mut scene = Scene::load(name).map_err(|e| e.to_string())?;
     if let Some(res) = &args.resolution {
-        let (w, h) = res
-            .split_once('x')
-            .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
-            .filter(|&(w, h)| (1..=16384).contains(&w) && (1..=16384).contains(&h))
-            .ok_or_else(|| format!("--resolution: `{res}` is not WxH with sides in 1..=16384"))?;
+        let [w, h] = parse_resolution(res)?;
         scene.set_resolution(w, h);
     }
     let settings = settings(&scene, &args.est)?;

@@ -54,21 +54,19 @@ impl Image {
     /// Writes an 8-bit sRGB PNG, exposure-scaled so that the 99th percentile of
     /// luminance maps to 1, with the sRGB transfer curve.
     pub fn write_png(&self, path: &Path) -> Result<(), String> {
-        let scale = self.exposure();
-        let mut bytes = Vec::with_capacity(self.pixels.len() * 3);
-        for p in &self.pixels {
-            for c in [p.x, p.y, p.z] {
-                bytes.push((srgb(c * scale) * 255.0 + 0.5) as u8);
-            }
-        }
-        image::save_buffer(
-            path,
-            &bytes,
-            self.width,
-            self.height,
-            image::ColorType::Rgb8,
-        )
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        self.write_png_exposed(self.exposure(), path)
+    }
+
+    /// Writes an 8-bit sRGB PNG of the pixels scaled by `exposure` (another image's,
+    /// so that images of one scene compare at a glance).
+    pub fn write_png_exposed(&self, exposure: f64, path: &Path) -> Result<(), String> {
+        let bytes: Vec<u8> = self
+            .pixels
+            .iter()
+            .flat_map(|p| [p.x, p.y, p.z])
+            .map(|c| (srgb(c * exposure) * 255.0 + 0.5) as u8)
+            .collect();
+        save_rgb8(path, self.width, self.height, &bytes)
     }
 
     /// The exposure that maps the 99th percentile of luminance to 1.
@@ -86,6 +84,12 @@ impl Image {
         let (_, p99, _) = lum.select_nth_unstable_by(k, f64::total_cmp);
         if *p99 > 0.0 { 1.0 / *p99 } else { 1.0 }
     }
+}
+
+/// Writes 8-bit RGB bytes, row-major from the top, as a PNG.
+pub fn save_rgb8(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), String> {
+    image::save_buffer(path, bytes, width, height, image::ColorType::Rgb8)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Rec. 709 luminance.

@@ -112,6 +112,28 @@ pub struct Progress<'a> {
     pub sum_sq: &'a [DVec3],
 }
 
+impl Progress<'_> {
+    /// The mean image so far.
+    pub fn mean(&self) -> Vec<DVec3> {
+        let k = self.passes as f64;
+        self.sum.iter().map(|s| *s / k).collect()
+    }
+
+    /// Per-pixel variance of the pass images divided by the pass count: the squared
+    /// standard error of each pixel of [`mean`](Self::mean) (0 with one pass).
+    pub fn variance_of_mean(&self) -> Vec<DVec3> {
+        let k = self.passes as f64;
+        if self.passes < 2 {
+            return vec![DVec3::ZERO; self.sum.len()];
+        }
+        self.sum
+            .iter()
+            .zip(self.sum_sq)
+            .map(|(s, q)| ((*q - *s * *s / k) / (k - 1.0)).max(DVec3::ZERO) / k)
+            .collect()
+    }
+}
+
 /// Renders `scene` with `settings` until the budget is spent or `stop` is raised.
 pub fn render(
     scene: &Scene,
@@ -188,15 +210,13 @@ pub fn render_observed(
         return Err("interrupted before the first pass completed: nothing to write".into());
     }
     let k = passes as f64;
-    let mean: Vec<DVec3> = sum.iter().map(|s| *s / k).collect();
-    let variance = if passes > 1 {
-        sum.iter()
-            .zip(&sum_sq)
-            .map(|(s, q)| ((*q - *s * *s / k) / (k - 1.0)).max(DVec3::ZERO) / k)
-            .collect()
-    } else {
-        vec![DVec3::ZERO; n]
+    let done = Progress {
+        passes,
+        seconds: elapsed,
+        sum: &sum,
+        sum_sq: &sum_sq,
     };
+    let (mean, variance) = (done.mean(), done.variance_of_mean());
     let seconds = start.elapsed().as_secs_f64();
     let planes_built = totals.trace.planes_and_volumes
         + totals.trace.plane_fallbacks

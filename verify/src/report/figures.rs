@@ -6,19 +6,7 @@ use std::path::Path;
 use glam::DVec3;
 use plotters::prelude::*;
 
-use crate::output::{Image, srgb};
-
-/// Writes `image` as an 8-bit sRGB PNG scaled by `exposure` (the reference's, so that
-/// images of one scene compare at a glance).
-pub fn write_exposed_png(image: &Image, exposure: f64, path: &Path) -> Result<(), String> {
-    let bytes: Vec<u8> = image
-        .pixels
-        .iter()
-        .flat_map(|p| [p.x, p.y, p.z])
-        .map(|c| (srgb(c * exposure) * 255.0 + 0.5) as u8)
-        .collect();
-    save_rgb(path, image.width, image.height, &bytes)
-}
+use crate::output::save_rgb8;
 
 /// A sequential colour map from dark blue through magenta and orange to pale yellow,
 /// monotone in lightness, for `t` in `[0, 1]` (clamped; NaN maps to 0).
@@ -88,7 +76,7 @@ pub fn write_false_colour(
         .iter()
         .flat_map(|v| colour_map(range.position(*v)))
         .collect();
-    save_rgb(path, width, height, &bytes)
+    save_rgb8(path, width, height, &bytes)
 }
 
 /// Writes the colour bar of [`colour_map`] as a 256 × 16 PNG.
@@ -96,12 +84,7 @@ pub fn write_colour_bar(path: &Path) -> Result<(), String> {
     let row: Vec<u8> = (0..256)
         .flat_map(|i| colour_map(i as f64 / 255.0))
         .collect();
-    save_rgb(path, 256, 16, &row.repeat(16))
-}
-
-fn save_rgb(path: &Path, width: u32, height: u32, bytes: &[u8]) -> Result<(), String> {
-    image::save_buffer(path, bytes, width, height, image::ColorType::Rgb8)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    save_rgb8(path, 256, 16, &row.repeat(16))
 }
 
 /// Mean of the three channels per pixel.

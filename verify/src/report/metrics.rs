@@ -107,6 +107,16 @@ impl Metric {
     }
 }
 
+/// Efficiency `1 / (relMSE_net × seconds)`; NaN where the net error or the time is not
+/// positive.
+pub fn efficiency(relmse_net: f64, seconds: f64) -> f64 {
+    if relmse_net > 0.0 && seconds > 0.0 {
+        1.0 / (relmse_net * seconds)
+    } else {
+        f64::NAN
+    }
+}
+
 /// Mean and standard error of the mean of `values` (standard error 0 for fewer than two).
 pub fn mean_and_standard_error(values: &[f64]) -> (f64, f64) {
     let k = values.len() as f64;

@@ -26,7 +26,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use glam::DVec3;
 
-use crate::commands::{EstimatorArgs, settings};
+use crate::commands::{EstimatorArgs, parse_resolution, settings};
 use crate::integrator::Estimator;
 use crate::output::Image;
 use crate::render::{self, Budget, DEFAULT_MAX_PRIMITIVES, RenderOptions};
@@ -139,11 +139,7 @@ impl Row {
 
     /// Efficiency `1 / (relMSE_net × seconds)` (NaN where the net error is not positive).
     pub fn efficiency(&self) -> f64 {
-        if self.relmse_net > 0.0 && self.seconds > 0.0 {
-            1.0 / (self.relmse_net * self.seconds)
-        } else {
-            f64::NAN
-        }
+        metrics::efficiency(self.relmse_net, self.seconds)
     }
 
     /// One CSV line (no newline).
@@ -264,13 +260,6 @@ pub fn report(args: ReportArgs) -> Result<PathBuf, String> {
         eprintln!("interrupted: the report shows the runs that completed");
     }
     Ok(index)
-}
-
-fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
-    s.split_once('x')
-        .and_then(|(w, h)| Some([w.parse::<u32>().ok()?, h.parse::<u32>().ok()?]))
-        .filter(|r| r.iter().all(|v| (1..=16384).contains(v)))
-        .ok_or_else(|| format!("--resolution: `{s}` is not WxH with sides in 1..=16384"))
 }
 
 fn validate(args: &ReportArgs) -> Result<(), String> {
@@ -432,8 +421,7 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
                         BudgetUnit::Passes => p.passes as f64,
                     };
                     if next < args.budgets.len() && at >= args.budgets[next] {
-                        let k = p.passes as f64;
-                        let mean: Vec<DVec3> = p.sum.iter().map(|v| *v / k).collect();
+                        let mean = p.mean();
                         let errors = metric.errors(&mean);
                         let mean_ratio = metric.mean_ratio(&mean);
                         while next < args.budgets.len() && at >= args.budgets[next] {

@@ -33,11 +33,7 @@ pub struct Point {
 impl Point {
     /// Efficiency of the seed mean: `1 / (relMSE_net × seconds)`.
     pub fn efficiency(&self) -> f64 {
-        if self.relmse_net > 0.0 {
-            1.0 / (self.relmse_net * self.seconds)
-        } else {
-            f64::NAN
-        }
+        metrics::efficiency(self.relmse_net, self.seconds)
     }
 }
 
@@ -648,7 +644,9 @@ fn section(
     let metric = Metric::new(reference.image.pixels.clone());
     let exposure = reference.image.exposure();
     let ref_png = format!("{stem}-reference.png");
-    figures::write_exposed_png(&reference.image, exposure, &img_dir.join(&ref_png))?;
+    reference
+        .image
+        .write_png_exposed(exposure, &img_dir.join(&ref_png))?;
     let mut figs = vec![(
         format!("images/{ref_png}"),
         format!(
@@ -663,7 +661,7 @@ fn section(
         };
         let png = format!("{stem}-{l}.png");
         let err_png = format!("{stem}-{l}-error.png");
-        figures::write_exposed_png(&f.image, exposure, &img_dir.join(&png))?;
+        f.image.write_png_exposed(exposure, &img_dir.join(&png))?;
         let map = metric.relative_error_map(&f.image.pixels);
         figures::write_false_colour(
             &map,

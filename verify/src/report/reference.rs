@@ -228,15 +228,7 @@ pub fn render_reference(
         if p.passes < 32 || p.passes % 32 != 0 {
             return true;
         }
-        let k = p.passes as f64;
-        let mean: Vec<_> = p.sum.iter().map(|s| *s / k).collect();
-        let var: Vec<_> = p
-            .sum
-            .iter()
-            .zip(p.sum_sq)
-            .map(|(s, q)| ((*q - *s * *s / k) / (k - 1.0)).max(glam::DVec3::ZERO) / k)
-            .collect();
-        Metric::new(mean).expected(&var).relmse > effort.relmse
+        Metric::new(p.mean()).expected(&p.variance_of_mean()).relmse > effort.relmse
     })?;
     if rendered.summary.interrupted {
         // A partial reference must not be cached: the next report would reuse it.
