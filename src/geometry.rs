@@ -152,14 +152,7 @@ impl Segment {
         let (first, last) = (self.s_min - s_ref, self.s_max - s_ref);
         let (mut lo_s, mut hi_s) = (first, last);
         for ((c, m, w), inv) in constraints.into_iter().zip(inv) {
-            // The bound crossed first is `m − w` for a growing coordinate, else `m + w`:
-            // picked by the sign of `inv` without a select, by copying it onto the
-            // half-width. No NaN: `inv` and `at0` are finite, `inv` non-zero.
-            let w = w.copysign(inv);
-            let near = (m - w - c.at0) * inv;
-            let far = (m + w - c.at0) * inv;
-            lo_s = crate::math::max_or_second(near, lo_s);
-            hi_s = crate::math::min_or_second(far, hi_s);
+            narrow(&mut lo_s, &mut hi_s, c, m, w, inv);
         }
         self.local_chord(s_ref, first, last, lo_s, hi_s)
     }
@@ -182,11 +175,7 @@ impl Segment {
             if c.at0.is_nan() {
                 return None;
             } else if inv.is_finite() {
-                let w = w.copysign(inv);
-                let near = (m - w - c.at0) * inv;
-                let far = (m + w - c.at0) * inv;
-                lo_s = crate::math::max_or_second(near, lo_s);
-                hi_s = crate::math::min_or_second(far, hi_s);
+                narrow(&mut lo_s, &mut hi_s, c, m, w, inv);
             } else if !(m - w <= c.at0 && c.at0 <= m + w) {
                 return None;
             }
@@ -245,6 +234,19 @@ impl Segment {
         let s_ref = -q.dot(self.dir);
         (s_ref, q + self.dir * s_ref)
     }
+}
+
+/// Narrows `[lo, hi]` (in `σ`) to where `m − w ≤ c(σ) ≤ m + w`, for `inv = 1 / c.rate`
+/// finite and non-zero and `c.at0` finite. The bound crossed first is `m − w` for a
+/// growing coordinate, else `m + w`: picked by the sign of `inv` without a select, by
+/// copying it onto the half-width. No NaN under these conditions.
+#[inline(always)]
+fn narrow(lo: &mut f64, hi: &mut f64, c: Affine, m: f64, w: f64, inv: f64) {
+    let w = w.copysign(inv);
+    let near = (m - w - c.at0) * inv;
+    let far = (m + w - c.at0) * inv;
+    *lo = crate::math::max_or_second(near, *lo);
+    *hi = crate::math::min_or_second(far, *hi);
 }
 
 /// A chord in a local parameter: `s = s_ref + σ`, `σ ∈ [span.s_minus, span.s_plus]`,
