@@ -232,11 +232,9 @@ pub fn area_light_pdf(scene: &Scene, p: DVec3, triangle: u32, q: DVec3) -> f64 {
     if !(cos > 0.0) {
         return 0.0;
     }
-    // An area light's power is π · area · mean(emission) (Scene::light_power), picked in
-    // proportion to power, then uniformly by area.
-    let e = scene.materials[t.material as usize].emission;
-    let per_area = std::f64::consts::PI * (e.x + e.y + e.z) / 3.0 / scene.total_power();
-    per_area * d2 / cos
+    // Picked in proportion to its sampling power (as `light_cdf`), then uniformly by area.
+    let share = scene.sampling_power(&Light::Area { triangle }) / scene.total_power();
+    share / t.area * d2 / cos
 }
 
 /// Samples a light for next-event estimation at `p`: a light by power, then a point on

@@ -266,8 +266,7 @@ pub(super) fn build(
         .lights
         .iter()
         .map(|l| {
-            let p = scene.light_power(l);
-            acc += (p.x + p.y + p.z) / 3.0;
+            acc += scene.sampling_power(l);
             acc
         })
         .collect();

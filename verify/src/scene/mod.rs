@@ -255,6 +255,14 @@ impl Scene {
         }
     }
 
+    /// The scalar power lights are picked by (the channel mean of
+    /// [`light_power`](Self::light_power)): what [`light_cdf`](Self::light_cdf)
+    /// accumulates.
+    pub fn sampling_power(&self, light: &Light) -> f64 {
+        let p = self.light_power(light);
+        (p.x + p.y + p.z) / 3.0
+    }
+
     /// Whether the point lies in the medium: always for an unbounded medium; by the
     /// parity of boundary crossings along a fixed ray for a bounded one.
     pub fn in_medium(&self, p: DVec3) -> bool {
