@@ -171,8 +171,10 @@ fn shipped_references_match_the_built_in_scenes() {
                     c.name()
                 )
             });
-            // The sidecar's own error is the one its variance image gives (recomputed
-            // here from the two EXRs).
+            // A consistency check, not an independent route: the sidecar was written
+            // by the same metric, so this only proves that the sidecar belongs to the
+            // two EXRs beside it (recomputed here from them, after their f32 rounding).
+            // The bound below is the requirement.
             let own = Metric::new(r.image.pixels.clone())
                 .expected(&r.variance)
                 .relmse;
