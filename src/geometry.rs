@@ -121,13 +121,12 @@ impl Segment {
         (x - self.origin).dot(self.dir)
     }
 
-    /// Clips the segment's range with the constraints `|c(σ) − m| ≤ w` (`w ≥ 0`, and
-    /// `m ± w` exact: the bounds `m − w`, `m + w` themselves) on coordinates affine in
-    /// the local parameter `σ = s − s_ref`, returning the chord where they all hold, in
-    /// `σ` and in `s`.
+    /// Clips the segment's range with the constraints `lo ≤ c(σ) ≤ hi` (`lo ≤ hi`) on
+    /// coordinates affine in the local parameter `σ = s − s_ref`, returning the chord
+    /// where they all hold, in `σ` and in `s`.
     ///
     /// Straight-line on the common path: per constraint a reciprocal, the two
-    /// crossings, and `maxsd`/`minsd`, with no data-dependent branch; one emptiness
+    /// crossings, and `minsd`/`maxsd`, with no data-dependent branch; one emptiness
     /// test at the end. A rate whose reciprocal is not finite (a coordinate constant
     /// along the segment, to f64 range) takes a branch that a segment crossing the
     /// faces never takes, and is all or nothing. A NaN offset (an overflowed input
@@ -142,19 +141,19 @@ impl Segment {
         // One test for the whole set: a NaN or infinite reciprocal or offset makes the
         // sum non-finite (so may two infinite offsets of opposite signs, which the
         // careful path then sorts out).
-        let check = inv
-            .iter()
-            .zip(&constraints)
-            .fold(0.0, |acc, (i, (c, _, _))| acc + i + c.at0);
+        let check = (1..N).fold(inv[0] + constraints[0].0.at0, |acc, i| {
+            acc + (inv[i] + constraints[i].0.at0)
+        });
         if !(check.abs() < f64::INFINITY) {
             return self.clip_careful(s_ref, constraints);
         }
-        let (first, last) = (self.s_min - s_ref, self.s_max - s_ref);
-        let (mut lo_s, mut hi_s) = (first, last);
-        for ((c, m, w), inv) in constraints.into_iter().zip(inv) {
-            narrow(&mut lo_s, &mut hi_s, c, m, w, inv);
+        let (mut lo_c, mut hi_c) = (f64::NEG_INFINITY, f64::INFINITY);
+        for ((c, lo, hi), inv) in constraints.into_iter().zip(inv) {
+            let (l, h) = crossings(c, lo, hi, inv);
+            lo_c = crate::math::max_or_second(l, lo_c);
+            hi_c = crate::math::min_or_second(h, hi_c);
         }
-        self.local_chord(s_ref, first, last, lo_s, hi_s)
+        self.local_chord(s_ref, lo_c, hi_c)
     }
 
     /// [`clip`](Self::clip) for constraints with a non-finite reciprocal rate or
@@ -162,47 +161,47 @@ impl Segment {
     /// nothing, a NaN offset gives `None`, an infinite one (with a finite rate) an
     /// empty chord.
     #[cold]
-    #[inline(never)]
+    #[inline(always)]
     fn clip_careful<const N: usize>(
         &self,
         s_ref: f64,
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
-        let (first, last) = (self.s_min - s_ref, self.s_max - s_ref);
-        let (mut lo_s, mut hi_s) = (first, last);
-        for (c, m, w) in constraints {
+        let (mut lo_s, mut hi_s) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (c, lo, hi) in constraints {
             let inv = 1.0 / c.rate;
             if c.at0.is_nan() {
                 return None;
             } else if inv.is_finite() {
-                narrow(&mut lo_s, &mut hi_s, c, m, w, inv);
-            } else if !(m - w <= c.at0 && c.at0 <= m + w) {
+                let (l, h) = crossings(c, lo, hi, inv);
+                lo_s = crate::math::max_or_second(l, lo_s);
+                hi_s = crate::math::min_or_second(h, hi_s);
+            } else if !(lo <= c.at0 && c.at0 <= hi) {
                 return None;
             }
         }
-        self.local_chord(s_ref, first, last, lo_s, hi_s)
+        self.local_chord(s_ref, lo_s, hi_s)
     }
 
-    /// The chord `[lo_s, hi_s]` in `σ` if not empty, an end still at the segment's own
-    /// parameter (`first` or `last`) being `s_min` or `s_max` exactly.
+    /// The chord of the segment with the constraints' range `[lo_c, hi_c]` (in `σ`;
+    /// infinite where no constraint bounds it), if not empty. In `s` each end is
+    /// `s_ref + σ` moved into `[s_min, s_max]`: an end the constraints leave beyond
+    /// the segment's (by more than the rounding of that sum) is `s_min` or `s_max`
+    /// exactly.
     #[inline(always)]
-    fn local_chord(
-        &self,
-        s_ref: f64,
-        first: f64,
-        last: f64,
-        lo_s: f64,
-        hi_s: f64,
-    ) -> Option<LocalChord> {
-        (lo_s <= hi_s).then(|| {
-            let mut chord = LocalChord::new(self, s_ref, lo_s, hi_s);
-            if lo_s == first {
-                chord.global.s_minus = self.s_min;
-            }
-            if hi_s == last {
-                chord.global.s_plus = self.s_max;
-            }
-            chord
+    fn local_chord(&self, s_ref: f64, lo_c: f64, hi_c: f64) -> Option<LocalChord> {
+        let lo = crate::math::max_or_second(lo_c, self.s_min - s_ref);
+        let hi = crate::math::min_or_second(hi_c, self.s_max - s_ref);
+        (lo <= hi).then(|| LocalChord {
+            s_ref,
+            span: Chord {
+                s_minus: lo,
+                s_plus: hi,
+            },
+            global: Chord {
+                s_minus: self.clamp(s_ref + lo_c),
+                s_plus: self.clamp(s_ref + hi_c),
+            },
         })
     }
 
@@ -236,17 +235,17 @@ impl Segment {
     }
 }
 
-/// Narrows `[lo, hi]` (in `σ`) to where `m − w ≤ c(σ) ≤ m + w`, for `inv = 1 / c.rate`
-/// finite and non-zero and `c.at0` finite. The bound crossed first is `m − w` for a
-/// growing coordinate, else `m + w`: picked by the sign of `inv` without a select, by
-/// copying it onto the half-width. No NaN under these conditions.
+/// Where `lo ≤ c(σ) ≤ hi` holds, `[σ_lo, σ_hi]`, for `inv = 1 / c.rate` finite and
+/// non-zero and `c.at0` finite: the two crossings, ordered by a `minsd` and a `maxsd`
+/// (no select on the sign of the rate). No NaN under these conditions.
 #[inline(always)]
-fn narrow(lo: &mut f64, hi: &mut f64, c: Affine, m: f64, w: f64, inv: f64) {
-    let w = w.copysign(inv);
-    let near = (m - w - c.at0) * inv;
-    let far = (m + w - c.at0) * inv;
-    *lo = crate::math::max_or_second(near, *lo);
-    *hi = crate::math::min_or_second(far, *hi);
+fn crossings(c: Affine, lo: f64, hi: f64, inv: f64) -> (f64, f64) {
+    let a = (lo - c.at0) * inv;
+    let b = (hi - c.at0) * inv;
+    (
+        crate::math::min_or_second(a, b),
+        crate::math::max_or_second(a, b),
+    )
 }
 
 /// A chord in a local parameter: `s = s_ref + σ`, `σ ∈ [span.s_minus, span.s_plus]`,
@@ -261,25 +260,6 @@ pub struct LocalChord {
     pub span: Chord,
     /// The chord in the segment's parameter `s`, inside `[s_min, s_max]`.
     pub global: Chord,
-}
-
-impl LocalChord {
-    #[inline]
-    fn new(seg: &Segment, s_ref: f64, lo: f64, hi: f64) -> Self {
-        // Clamped, since s_ref + (s_min − s_ref) may round past s_min.
-        let global = Chord {
-            s_minus: seg.clamp(s_ref + lo),
-            s_plus: seg.clamp(s_ref + hi),
-        };
-        Self {
-            s_ref,
-            span: Chord {
-                s_minus: lo,
-                s_plus: hi,
-            },
-            global,
-        }
-    }
 }
 
 /// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
@@ -388,15 +368,12 @@ pub struct PlaneHit {
 }
 
 /// The chord of a segment through a thickened parallelogram, with the plane
-/// coordinates of the foot point of `y(s)` along it (affine in `s`).
+/// coordinates of the foot point of `y(s)` along it (affine in the local parameter;
+/// [`alpha`](Self::alpha) and [`beta`](Self::beta) give them in `s`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlabChord {
     /// The overlap with the segment.
     pub chord: Chord,
-    /// `α(s)` of the foot point of `y(s)` on the plane.
-    pub alpha: Affine,
-    /// `β(s)` of the foot point of `y(s)` on the plane.
-    pub beta: Affine,
     /// The chord in the local parameter `σ = s − s_ref` (full relative accuracy of
     /// its length), with `α` and `β` as functions of `σ`.
     pub local: LocalChord,
@@ -404,6 +381,23 @@ pub struct SlabChord {
     pub local_alpha: Affine,
     /// `β(σ)`.
     pub local_beta: Affine,
+}
+
+impl SlabChord {
+    /// `α(s)` of the foot point of `y(s)` on the plane. (Formed on demand: an
+    /// estimator integrates in `σ` and never needs it.)
+    #[inline]
+    #[must_use]
+    pub fn alpha(&self) -> Affine {
+        self.local_alpha.to_global(self.local.s_ref)
+    }
+
+    /// `β(s)` of the foot point of `y(s)` on the plane.
+    #[inline]
+    #[must_use]
+    pub fn beta(&self) -> Affine {
+        self.local_beta.to_global(self.local.s_ref)
+    }
 }
 
 impl Parallelogram {
@@ -566,22 +560,25 @@ impl Parallelogram {
         // segment) they are within r / |w_c·n̂| of the reference. A segment parallel to
         // the plane and outside the slab gives an infinite crossing, clamped to an end:
         // the chord is empty anyway.
-        let (s_ref, h) = if h_n.abs() > SLAB_REREFERENCE * r {
-            let s_cross = seg.clamp(s_foot - h_n / seg.dir.dot(self.normal));
-            (s_cross, (seg.origin - self.origin) + seg.dir * s_cross)
+        let rate_n = seg.dir.dot(self.normal);
+        let (s_ref, h, h_n) = if h_n.abs() > SLAB_REREFERENCE * r {
+            let s_cross = seg.clamp(s_foot - h_n / rate_n);
+            let h = (seg.origin - self.origin) + seg.dir * s_cross;
+            (s_cross, h, h.dot(self.normal))
         } else {
-            (s_foot, h_foot)
+            (s_foot, h_foot, h_n)
         };
-        let height = Affine::along(seg, h, self.normal);
+        let height = Affine {
+            at0: h_n,
+            rate: rate_n,
+        };
         let (alpha, beta) = self.local_coordinates(seg, h);
         let local = seg.clip(
             s_ref,
-            [(height, 0.0, r), (alpha, 0.5, 0.5), (beta, 0.5, 0.5)],
+            [(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
         )?;
         Some(SlabChord {
             chord: local.global,
-            alpha: alpha.to_global(s_ref),
-            beta: beta.to_global(s_ref),
             local,
             local_alpha: alpha,
             local_beta: beta,
@@ -761,7 +758,7 @@ impl Parallelepiped {
         let [ca, cb, cd] = local_coords;
         let local = seg.clip(
             s_ref + sigma,
-            [(ca, 0.5, 0.5), (cb, 0.5, 0.5), (cd, 0.5, 0.5)],
+            [(ca, 0.0, 1.0), (cb, 0.0, 1.0), (cd, 0.0, 1.0)],
         )?;
         Some(BoxChord {
             chord: local.global,
@@ -915,7 +912,7 @@ pub fn ball_chord_local(seg: &Segment, centre: DVec3, r: f64) -> Option<LocalCho
         at0: s_near - s_ref,
         rate: 1.0,
     };
-    seg.clip(s_near, [(radial, 0.0, half)])
+    seg.clip(s_near, [(radial, -half, half)])
 }
 
 /// The chord of `seg` through the finite cylinder of radius `r` around the beam
@@ -961,8 +958,7 @@ pub fn cylinder_chord(
         // subnormal: the radial distance is taken as constant (it changes by less than
         // 1.5e-154 of the segment's length).
         return if q_perp.length_squared() <= r * r {
-            seg.clip(s_ref, [(axial, 0.5 * length, 0.5 * length)])
-                .map(|c| c.global)
+            seg.clip(s_ref, [(axial, 0.0, length)]).map(|c| c.global)
         } else {
             None
         };
@@ -979,11 +975,8 @@ pub fn cylinder_chord(
         at0: -sigma_c,
         rate: 1.0,
     };
-    seg.clip(
-        s_ref,
-        [(radial, 0.0, half), (axial, 0.5 * length, 0.5 * length)],
-    )
-    .map(|c| c.global)
+    seg.clip(s_ref, [(radial, -half, half), (axial, 0.0, length)])
+        .map(|c| c.global)
 }
 
 /// Closest approach of a segment's line and a beam's line `x_b + t w_b`.

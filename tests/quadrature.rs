@@ -471,7 +471,7 @@ proptest! {
             let s = sc.chord.lerp(0.5);
             let want = region.coords(seg.at(s));
             let cons = region.constraints(o, w, s);
-            for (i, (name, aff)) in [("alpha", sc.alpha), ("beta", sc.beta)].into_iter().enumerate() {
+            for (i, (name, aff)) in [("alpha", sc.alpha()), ("beta", sc.beta())].into_iter().enumerate() {
                 let err = (aff.at(s) - want[i]).abs();
                 let t = 2.0 * tol::CHORD_ENDPOINT_ULPS * EPS * cons[2 * i].err;
                 prop_assert!(err <= t, "slab_chord {name}({}) = {} vs Cramer {}: {err:e} > {t:e}; o = {}, w = {}",

@@ -936,10 +936,10 @@ fn check_slab_one(
             let c = f.coords(q + sc.w * s);
             let (ta, tb, _) = f.tols(q, x_scale(q, s), c);
             assert!(
-                close(sl.alpha.at(s), c.0, ta) && close(sl.beta.at(s), c.1, tb),
+                close(sl.alpha().at(s), c.0, ta) && close(sl.beta().at(s), c.1, tb),
                 "slab_chord's α(s), β(s) = ({:?}, {:?}) at s = {s:?} differ from ({:?}, {:?}) beyond ({ta:e}, {tb:e})\n{case:?}",
-                sl.alpha.at(s),
-                sl.beta.at(s),
+                sl.alpha().at(s),
+                sl.beta().at(s),
                 c.0,
                 c.1
             );

@@ -175,14 +175,15 @@ impl Edge {
             && self.decay.is_finite()
     }
 
-    /// The edge along `v` with decay `k`: direction `v/|v|`, length `|v|`.
+    /// The edge along `v` whose whole optical depth is `depth`: direction `v/|v|`,
+    /// length `|v|`, decay `depth/|v|`.
     #[inline]
-    pub(crate) fn from_vector(v: DVec3, decay: f64) -> Self {
+    pub(crate) fn from_vector_depth(v: DVec3, depth: f64) -> Self {
         let length = v.length();
         Self {
             dir: v / length,
             length,
-            decay,
+            decay: depth / length,
         }
     }
 

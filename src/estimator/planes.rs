@@ -25,8 +25,10 @@ use crate::phase::Phase;
 pub struct PhotonPlane {
     frame: Parallelogram,
     weight: f64,
-    /// The edge decays `k_a`, `k_b` per unit length.
-    decay: [f64; 2],
+    /// The optical depths `k_a t_a`, `k_b t_b` of the whole edges (0 for short ones),
+    /// so that the edge throughput's exponent is affine in `(α, β)` with no length
+    /// to recover per query.
+    depth: [f64; 2],
 }
 
 const _: () = assert!(core::mem::size_of::<PhotonPlane>() <= 128);
@@ -49,7 +51,7 @@ impl PhotonPlane {
         Some(Self {
             frame,
             weight,
-            decay: [a.decay, b.decay],
+            depth: [a.decay * a.length, b.decay * b.length],
         })
     }
 
@@ -64,14 +66,14 @@ impl PhotonPlane {
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> Edge {
-        Edge::from_vector(self.frame.edge_a(), self.decay[0])
+        Edge::from_vector_depth(self.frame.edge_a(), self.depth[0])
     }
 
     /// The second edge (direction and length recovered from the edge vector, to an ulp).
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> Edge {
-        Edge::from_vector(self.frame.edge_b(), self.decay[1])
+        Edge::from_vector_depth(self.frame.edge_b(), self.depth[1])
     }
 
     /// The weight `Φ`.
@@ -114,17 +116,11 @@ impl PhotonPlane {
         (on_a, b / len_b, beta * len_b)
     }
 
-    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β`; 0 with no
-    /// square roots for short edges.
+    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β` (exactly
+    /// 0 for short edges and finite `α`, `β`).
     #[inline]
     fn edge_exponent(&self, alpha: f64, beta: f64) -> f64 {
-        let [k_a, k_b] = self.decay;
-        if k_a == 0.0 && k_b == 0.0 {
-            return 0.0;
-        }
-        let (la2, lb2) = self.frame.dual_lengths_squared();
-        let area = self.frame.area();
-        k_a * area * math::sqrt(la2) * alpha + k_b * area * math::sqrt(lb2) * beta
+        self.depth[0] * alpha + self.depth[1] * beta
     }
 }
 

@@ -23,8 +23,8 @@ use crate::phase::Phase;
 pub struct PhotonVolume {
     frame: Parallelepiped,
     weight: f64,
-    /// The edge decays `k_a`, `k_b`, `k_d` per unit length.
-    decay: [f64; 3],
+    /// The optical depths `k_i t_i` of the whole edges (0 for short ones).
+    depth: [f64; 3],
 }
 
 impl PhotonVolume {
@@ -46,7 +46,7 @@ impl PhotonVolume {
         Some(Self {
             frame,
             weight,
-            decay: [a.decay, b.decay, d.decay],
+            depth: edges.map(|e| e.decay * e.length),
         })
     }
 
@@ -63,7 +63,7 @@ impl PhotonVolume {
     #[must_use]
     pub fn edges(&self) -> [Edge; 3] {
         let v = self.frame.edges();
-        [0, 1, 2].map(|i| Edge::from_vector(v[i], self.decay[i]))
+        [0, 1, 2].map(|i| Edge::from_vector_depth(v[i], self.depth[i]))
     }
 
     /// The weight `Φ`.
@@ -102,15 +102,11 @@ impl PhotonVolume {
         (visible(on_a + b * beta, d / len_d, gamma * len_d), 2)
     }
 
-    /// The exponent `Σ k_i t_i c_i` of the edges' distance throughput; 0 with no square
-    /// roots for short edges.
+    /// The exponent `Σ k_i t_i c_i` of the edges' distance throughput (exactly 0 for
+    /// short edges and finite `c`).
     #[inline]
     fn edge_exponent(&self, c: [f64; 3]) -> f64 {
-        if self.decay == [0.0; 3] {
-            return 0.0;
-        }
-        let v = self.frame.edges();
-        (0..3).map(|i| self.decay[i] * v[i].length() * c[i]).sum()
+        self.depth[0] * c[0] + self.depth[1] * c[1] + self.depth[2] * c[2]
     }
 
     /// The direction `w_d` of the last edge, which meets the camera.
