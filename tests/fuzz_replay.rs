@@ -925,3 +925,231 @@ fn qb1d_thin_slab_crossed_away_from_reference() {
         }
     }
 }
+
+// ------------------------------------------------------------------------------------
+// qb1d artifacts triage (fuzz-followup): 439 files of the earlier runs, 17 failing
+// ------------------------------------------------------------------------------------
+
+/// The resolution of a chord given by the two faces of one pair
+/// (`checks::LocalRef::resolution`), by hand. A pair `0 ≤ a + 1e76 σ ≤ 1` (a plane
+/// edge 1e-76 wide in `σ`) at `a = 0`, `ρ = 1e-16`: the chord is `[0, 1/1e76]` and its
+/// length is known to `2ρ + 64ε` relative whatever `a`'s error, since both faces
+/// share `a` (and `a_err/rate` stays far inside the segment `σ ∈ [−50, 50]`). But
+/// ends computed from a coordinate off by `a_err` round to `ε a_err/1e76` each: for
+/// `a_err = 1e-6` that is 2.2e-98, far below the length; for `a_err = 1e62` (the
+/// coordinate's rounding 1e62 widths, as for the plane edge 1.4e-76 wide crossed at
+/// `|x| ~ 70` of `regressions/qb1d/narrow-edge-below-resolution`, 1.5e64) it is
+/// 2.2e-30, 10⁴⁶ times the length, and the value check must not compare (12 of the 17
+/// failing `qb1d` artifacts; the check was wrong).
+#[test]
+fn local_chord_resolution_by_hand() {
+    let seg = SegCase {
+        o: DVec3::ZERO,
+        w: DVec3::X,
+        s_min: 0.0,
+        s_max: 100.0,
+    };
+    let pair = |a_err: f64| checks::LocalConstraint {
+        a: 0.0,
+        a_err,
+        rate: 1e76,
+        rate_err: 1e60,
+        lo: 0.0,
+        hi: 1.0,
+    };
+    let fine = checks::local_chord_ref(&seg, 50.0, &[pair(1e-6)]);
+    let coarse = checks::local_chord_ref(&seg, 50.0, &[pair(1e62)]);
+    let width = 1.0 / 1e76;
+    for lr in [fine, coarse] {
+        assert!(
+            lr.lo == 0.0 && lr.hi == width && !lr.partial && lr.len_err <= 1e-13 * width,
+            "{lr:?}"
+        );
+    }
+    let eps = checks::tolerance::EPS;
+    for (lr, want) in [(fine, 2.0 * eps * 1e-82), (coarse, 2.0 * eps * 1e-14)] {
+        assert!(
+            (lr.resolution - want).abs() <= 1e-3 * want,
+            "{lr:?}, want {want:e}"
+        );
+    }
+    assert!(fine.resolution / fine.length() < 1e-15, "{fine:?}");
+    assert!(
+        coarse.resolution / coarse.length() > checks::tolerance::FUZZ_VALUE_MAX_REL,
+        "{coarse:?}"
+    );
+}
+
+/// **Crate** (open; 3 of the 17 failing `qb1d` artifacts, `crash-2e0d0cab…`,
+/// `crash-8515eb5f…`, `crash-b884b55e…`): `Parallelogram::slab_chord` refers the
+/// chord to the foot of the perpendicular from the corner (or to the plane crossing),
+/// and a chord limited by a **narrow edge** crossed away from that reference has its
+/// ends `(face − α(s_ref))/rate` rounded to the ulp of `α(s_ref)/rate`: the length
+/// loses `ε |α(s_ref)|` relative (`ε |β(s_ref)|` for edge `b`), all of it once the
+/// edge is narrower than `ε` times its distance from the reference — the edge
+/// counterpart of the thin-slab bug fixed by referring to the plane crossing. The
+/// fuzz cases: off by 3.2e-5 and 7.0e-3, and 0 for a non-zero value, against the
+/// mpmath chord and value (100 digits) where the check's bound was 6.5e-11..7.8e-10.
+///
+/// By hand: the plane `y = 0` with edges `10 x̂` and `t ẑ` (sine 1, corner at the
+/// origin), the ray `(0, 0, −1) + s (1, 0, 1)/√2`, `r = 1`: `z ∈ [0, t]` for
+/// `s ∈ [√2, √2 (1 + t)]`, so `Δ = √2 t`, and `h = 0`, `α ≈ 0.1` on it. With `σ_s = 1`,
+/// `σ_a = 0`, `Φ = 1`, everything visible, the value is `(1/4π) Φ/(2r) ∫ e^{−s} ds =
+/// √2 t e^{−√2}/(8π) (1 + O(t))`. The foot of the perpendicular from the corner is at
+/// `s = 1/√2`, where `β = −0.5/t`. The bound: the value checks' `64 ε (1 + √2)`, the
+/// resolution of ends computed from `β` at a rounded point near the chord (`z` to
+/// `δ = ε (1 + √2)`, so `2 ε δ/t` relative, doubled), and `2t` for the `O(t)` terms.
+/// Observed: 1.3961387336123896e-17 for 1.3680122671372326e-17 at `t = 1e-15` (2.1 %),
+/// value 0 at `t = 1e-17` and `1e-20`, both samplings.
+#[test]
+#[ignore = "crate bug, open: slab_chord loses a narrow edge's chord away from its reference"]
+fn qb1d_narrow_edge_crossed_away_from_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    use std::f64::consts::{PI, SQRT_2};
+    let eps = checks::tolerance::EPS;
+    let seg = Segment::new(
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::new(1.0, 0.0, 1.0) / SQRT_2,
+        0.0,
+        3.0,
+    )
+    .unwrap();
+    let medium = Medium::new(1.0, 0.0, Isotropic).unwrap();
+    let mut wrong = Vec::new();
+    for t in [1e-15, 1e-17, 1e-20] {
+        let plane = PhotonPlane::new(
+            DVec3::ZERO,
+            Edge::short(DVec3::X, 10.0),
+            Edge::short(DVec3::Z, t),
+            1.0,
+        )
+        .unwrap();
+        let want = SQRT_2 * t * (-SQRT_2).exp() / (8.0 * PI);
+        let delta = eps * (1.0 + SQRT_2);
+        let bound = checks::tolerance::FUZZ_VALUE_ULPS * eps * (1.0 + SQRT_2)
+            + 4.0 * eps * delta / t
+            + 2.0 * t;
+        for sampling in [ChordSampling::Naive, ChordSampling::ControlVariate] {
+            let c = qb1d(&medium, &plane, &seg, 1.0, &[0.5], sampling, |_, _, _| true)
+                .expect("the ray crosses the plane's strip");
+            // NaN is wrong too.
+            let close = (c.value - want).abs() <= bound * want;
+            if !close {
+                wrong.push(format!(
+                    "t = {t:e} {sampling:?}: {:?}, expected {want:?} (chord {:?})",
+                    c.value, c.chord
+                ));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "qb1d:\n{}", wrong.join("\n"));
+}
+
+/// **Crate** (open; the one "qb1d refused the slab chord" artifact of the 17,
+/// `crash-990444c1…`): `PhotonPlane::area_jacobian` forms `1/(area √(|dual_b|²
+/// |dual_a|²))`, and the product of the two squares overflows once
+/// `|a| |b| sin² < 7.5e-155`, although the Jacobian `sin` and every length are in
+/// range: the Jacobian is 0 and the value `x/0` is refused. The fuzz case: edges 49
+/// and 2.8e-136 at a sine of 1.455e-11 (squares 6.0e292 and 2.0e18), so Q-B1D
+/// returned `None` for a chord the crate itself found, value about 3e-74.
+///
+/// By hand: edges `x̂` and `1e-134 (1, 1e-11, 0)` (that direction is unit to
+/// 5e-23): `|w_a × w_b| = 1e-11`. The ray `(−1, 0, 0) + s x̂` lies on the edge
+/// `β = 0` (edges inclusive), `h = 0`, `α = s − 1`: chord `[1, 2]`; with `σ_s = 1`,
+/// `σ_a = 0`, `Φ = 1`, `r = 1`, control variate, all visible, the value is
+/// `(1/4π) Φ/(2r · 1e-11) (e^{−1} − e^{−2})`. Bounds: 64 ε for the Jacobian's few
+/// products (`FUZZ_COORD_ULPS`, `a = x̂` so no cancellation), and the value checks'
+/// `64 ε (1 + 3)` plus that. Observed: Jacobian 0, `qb1d` `None`.
+#[test]
+#[ignore = "crate bug, open: area_jacobian overflows its product of squared dual lengths"]
+fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    use std::f64::consts::PI;
+    let eps = checks::tolerance::EPS;
+    let plane = PhotonPlane::new(
+        DVec3::ZERO,
+        Edge::short(DVec3::X, 1.0),
+        Edge::short(DVec3::new(1.0, 1e-11, 0.0), 1e-134),
+        1.0,
+    )
+    .expect("sine 1e-11 is above the degeneracy threshold");
+    let jac_tol = checks::tolerance::FUZZ_COORD_ULPS * eps;
+    let j = plane.area_jacobian();
+    assert!(
+        (j - 1e-11).abs() <= jac_tol * 1e-11,
+        "area_jacobian {j:?}, expected 1e-11"
+    );
+    let seg = Segment::new(DVec3::new(-1.0, 0.0, 0.0), DVec3::X, 0.0, 3.0).unwrap();
+    let medium = Medium::new(1.0, 0.0, Isotropic).unwrap();
+    let want = ((-1f64).exp() - (-2f64).exp()) / (8.0 * PI * 1e-11);
+    let tol = checks::tolerance::FUZZ_VALUE_ULPS * eps * 4.0 + jac_tol;
+    let c = qb1d(
+        &medium,
+        &plane,
+        &seg,
+        1.0,
+        &[0.5],
+        ChordSampling::ControlVariate,
+        |_, _, _| true,
+    )
+    .expect("the ray runs along the plane's edge inside the slab");
+    assert!(
+        (c.value - want).abs() <= tol * want,
+        "qb1d {:?}, expected {want:?} (chord {:?})",
+        c.value,
+        c.chord
+    );
+}
+
+/// **Crate** (open; every crash of the 10-minute `qb1d` run of this session, none
+/// among the 439 older artifacts, so introduced with the plane-crossing reference of
+/// c628867/0c4c1cd): a segment exactly parallel to the plane (`w·n̂ = 0` in f64) and
+/// beyond `1024 r` from it is referred to its "crossing" `s_foot − h/0 = ±∞`, clamped
+/// to an end. When that end is far (`s_max = 1e20`), `y(s_max) − p` rounds by
+/// `ε s_max`, which swamps the height: it reads `h = 0`, the all-or-nothing test for a
+/// constant coordinate passes, and the chord is the segment's whole range (the
+/// comment "the chord is empty anyway" does not hold). In the fuzz cases the shadow
+/// rays then end 50..4e66 from their samples, far beyond `r`.
+///
+/// By hand: edges `x̂` and `1e21 (0, 1, 1)/√2`, corner at the origin, normal
+/// `(0, −1, 1)/√2`; the ray `(0.5, 1, 0) + s (0, 1, 1)/√2` runs parallel to the plane
+/// (along `b`) at `h = −1/√2` for every `s`, and `r = 1e-6`: the slab is never
+/// reached, so `slab_chord` and `qb1d` must be `None`. Observed: the chord
+/// `[0, 1e20]` and a value of about `1/(8π r) = 4e4`.
+#[test]
+#[ignore = "crate bug, open: a parallel segment referred to its far end reads height 0"]
+fn slab_chord_parallel_segment_far_end_reference() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let c = std::f64::consts::FRAC_1_SQRT_2;
+    let plane = PhotonPlane::new(
+        DVec3::ZERO,
+        Edge::short(DVec3::X, 1.0),
+        Edge::short(DVec3::new(0.0, c, c), 1e21),
+        1.0,
+    )
+    .unwrap();
+    let seg = Segment::new(DVec3::new(0.5, 1.0, 0.0), DVec3::new(0.0, c, c), 0.0, 1e20).unwrap();
+    let r = 1e-6;
+    let chord = plane.frame().slab_chord(&seg, r).map(|sl| sl.chord);
+    assert!(
+        chord.is_none(),
+        "slab chord {chord:?} of a segment 0.71 from the plane"
+    );
+    let medium = Medium::new(1.0, 0.0, Isotropic).unwrap();
+    let q = qb1d(
+        &medium,
+        &plane,
+        &seg,
+        r,
+        &[0.5],
+        ChordSampling::ControlVariate,
+        |_, _, _| true,
+    );
+    assert!(q.is_none(), "qb1d {q:?} for a segment 0.71 from the plane");
+}

@@ -2052,6 +2052,11 @@ pub struct LocalRef {
     pub len_err: f64,
     /// Error bound of the position of either end.
     pub pos_err: f64,
+    /// The finest length that ends computed from a coordinate at a rounded point can
+    /// carry (`2 ε a_err/|rate|` of the constraint giving both ends; 0 where `len_err`
+    /// already exceeds it). Not an error of the problem: `len_err` can be far smaller
+    /// where this reference happened to evaluate the coordinate near its faces.
+    pub resolution: f64,
     /// A nearly parallel constraint is within error of its bound on the chord: the
     /// true chord is some sub-interval of `[lo, hi]` (a constraint only shrinks it),
     /// so a value over it is only bounded above.
@@ -2090,7 +2095,8 @@ impl LocalRef {
 /// - both ends are the two faces of one constraint, and no other candidate end is
 ///   within error of either: the shared `a` cancels, the length `(hi − lo)/|rate|`
 ///   errs only by `2ρ` relative plus the rounding of `hi − a` and `lo − a` (the slab
-///   of Q-B1D: `2r/|w·n̂|` whatever `s`);
+///   of Q-B1D: `2r/|w·n̂|` whatever `s`). That is the problem's conditioning, not
+///   what a routine can represent: see `resolution` below;
 /// - otherwise the length errs by the sum of its ends' errors, each end's error being
 ///   the largest among the candidates within error of it (the max/min picking the end
 ///   is 1-Lipschitz, so a near tie can only pass that error on). A face crossing
@@ -2114,6 +2120,7 @@ pub fn local_chord_ref(seg: &SegCase, s_c: f64, cons: &[LocalConstraint]) -> Loc
         hi: 0.0,
         len_err: f64::INFINITY,
         pos_err: f64::INFINITY,
+        resolution: f64::INFINITY,
         partial: true,
     };
     // (σ, error, constraint index) of every candidate lower and upper end.
@@ -2171,12 +2178,30 @@ pub fn local_chord_ref(seg: &SegCase, s_c: f64, cons: &[LocalConstraint]) -> Loc
     let (e_lo, lo_alone) = contenders(&lower, lo);
     let (e_hi, hi_alone) = contenders(&upper, hi);
     let len = (hi.0 - lo.0).max(0.0);
-    let len_err = if lo.2 != NONE && lo.2 == hi.2 && lo_alone && hi_alone {
+    let (len_err, resolution) = if lo.2 != NONE && lo.2 == hi.2 && lo_alone && hi_alone {
         let c = cons[lo.2];
         let inv = 1.0 / c.rate.abs();
-        len * 2.0 * (c.rate_err * inv) + k_eps * inv * ((c.hi - c.a).abs() + (c.lo - c.a).abs())
+        // The resolution: both ends `(lo − a)/rate`, `(hi − a)/rate` come from one
+        // coordinate `a` at a rounded point of the segment, and at any f64 point near
+        // the chord `a` is off by up to `a_err` (the point's rounding through the
+        // frame), so the ends round to `ε a_err/|rate|` each, whatever the reference:
+        // the length's relative resolution is `2 ε a_err/(hi − lo)`, `a_err` counted
+        // in widths of the pair. `slab_chord` documents the same limit for its slab,
+        // `ε δ / r`. (This reference may do better by luck: at its `s_c` the
+        // coordinate of a 1e-76 wide plane edge computed as exactly 0.)
+        let resolution = 2.0 * EPS * c.a_err * inv;
+        (
+            len * 2.0 * (c.rate_err * inv)
+                + k_eps * inv * ((c.hi - c.a).abs() + (c.lo - c.a).abs()),
+            if resolution.is_nan() {
+                f64::INFINITY
+            } else {
+                resolution
+            },
+        )
     } else {
-        e_lo + e_hi + k_eps * (lo.0.abs() + hi.0.abs())
+        // Each end already errs by at least its `a_err/|rate|`, 1/ε times the above.
+        (e_lo + e_hi + k_eps * (lo.0.abs() + hi.0.abs()), 0.0)
     };
     LocalRef {
         lo: lo.0,
@@ -2187,6 +2212,7 @@ pub fn local_chord_ref(seg: &SegCase, s_c: f64, cons: &[LocalConstraint]) -> Loc
             len_err
         },
         pos_err: e_lo.max(e_hi),
+        resolution,
         partial,
     }
 }
@@ -2989,11 +3015,17 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     let full = prefactor * integral;
     // The bound is the problem's conditioning: the exponent's terms on the chord (as
     // before), plus the local length's relative error, the ends' position error
-    // through the exponent's rate, and the rates' errors over the chord's σ.
+    // through the exponent's rate, and the rates' errors over the chord's σ; and the
+    // length's resolution (`LocalRef::resolution`): a chord limited by one pair whose
+    // coordinate, at any f64 point of the segment near it, is rounded by more than
+    // about `10⁻³/(2ε)` of the pair's width is below what f64 ends computed from that
+    // coordinate can carry, and no value is compared. The 12 such fuzz crashes (of
+    // 439 artifacts): plane edges 1e-76..1e-33 wide crossed where the point's
+    // rounding is 1e21..1e64 widths; regressions `qb1d/narrow-edge-below-resolution*`.
     let rel = value_rel(
         e0.abs() + e1.abs(),
         FUZZ_COORD_ULPS * EPS / f.sin + ka.abs() * ta + kb.abs() * tb,
-    ) + lr.len_err / lr.length()
+    ) + (lr.len_err + lr.resolution) / lr.length()
         + rate_e.abs() * (2.0 * lr.pos_err + lr.len_err)
         + (ka.abs() * ra_err + kb.abs() * rb_err) * (lr.lo.abs() + lr.hi.abs());
     if !(rel <= FUZZ_VALUE_MAX_REL)
