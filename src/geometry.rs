@@ -15,11 +15,12 @@ use glam::DVec3;
 /// about 4 correct digits.
 pub const DEGENERACY_THRESHOLD: f64 = 1e-12;
 
-/// A slab chord is referred to the plane crossing instead of the corner's foot when the
-/// foot's height exceeds this many slab half-widths `r`: below it the chord's length
-/// loses at most `log2(SLAB_REREFERENCE)` bits (a relative error under `2^10 ε`), and a
-/// renderer's slabs (`r` about 1 % of the scene, heights up to the scene's size) never
-/// pay for the division the crossing costs.
+/// A slab chord is referred to another point than the corner's foot when a coordinate
+/// there (height, `α` or `β`) is more than this many half-widths outside its range:
+/// below it the chord's length loses at most `log2(SLAB_REREFERENCE)` bits (a relative
+/// error under `2^10 ε`), and a renderer's slabs (`r` about 1 % of the scene, heights
+/// up to the scene's size) and planes seen from within the scene never pay for the
+/// move.
 const SLAB_REREFERENCE: f64 = 1024.0;
 
 /// A camera segment `y(s) = o + s w_c`, `s ∈ [s_min, s_max]`, with `w_c` unit and
@@ -540,11 +541,16 @@ impl Parallelogram {
     /// face gives all of its range or nothing. The chord length of a grazing ray is
     /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad. The chord is
     /// measured from the foot of the perpendicular from `p` (clamped into the
-    /// segment), or from the plane crossing when that foot is more than 1024 `r` from
-    /// the plane, so its length has relative error below `2^10 ε` for any slab
-    /// thickness, down to chords shorter than the ulp of their own position, where the
-    /// reference's rounding `δ` (about `ε (|o − p| + |s w_c|)` in height) leaves
-    /// `ε δ / r`.
+    /// segment). Where a coordinate there lies more than 1024 half-widths outside its
+    /// range (`r` for the height, ½ for `α`, `β`), it is measured instead from the
+    /// middle of the narrowest constraint's crossing (clamped), the coordinates carried
+    /// there from the foot along the segment: every coordinate is then within a few
+    /// half-widths of its range wherever the chord is, so its length has relative error
+    /// below `2^10 ε` for any slab thickness and edge length, down to chords shorter
+    /// than the ulp of their own position, where the rounding `δ` of a coordinate at the
+    /// reference (about `ε |o − p|` times its gradient) leaves `ε δ` over the
+    /// half-width. A coordinate that far out and constant along the segment gives
+    /// `None` at once.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -552,27 +558,28 @@ impl Parallelogram {
             return None;
         }
         let (s_foot, h_foot) = seg.local_frame_clamped(self.origin);
-        let h_n = h_foot.dot(self.normal);
-        // A foot far outside the slab (|h| ≫ r) leaves the chord within r / |w_c·n̂| of
-        // the plane crossing and far from the foot: referred to the foot, its ends are
-        // rounded to the ulp of h / (w_c·n̂), a relative error ε |h| / r of its length
-        // (all of it once r < ε |h|). Referred to the crossing (clamped into the
-        // segment) they are within r / |w_c·n̂| of the reference. A segment parallel to
-        // the plane and outside the slab gives an infinite crossing, clamped to an end:
-        // the chord is empty anyway.
-        let rate_n = seg.dir.dot(self.normal);
-        let (s_ref, h, h_n) = if h_n.abs() > SLAB_REREFERENCE * r {
-            let s_cross = seg.clamp(s_foot - h_n / rate_n);
-            let h = (seg.origin - self.origin) + seg.dir * s_cross;
-            (s_cross, h, h.dot(self.normal))
-        } else {
-            (s_foot, h_foot, h_n)
-        };
-        let height = Affine {
-            at0: h_n,
-            rate: rate_n,
-        };
-        let (alpha, beta) = self.local_coordinates(seg, h);
+        let height = Affine::along(seg, h_foot, self.normal);
+        let (alpha, beta) = self.local_coordinates(seg, h_foot);
+        // Referred to a point where a coordinate c is far outside its range (|c − m| ≫
+        // w), the chord's ends (m ± w − c)/rate are rounded to the ulp of c / rate, a
+        // relative error ε |c − m| / w of the length (all of it once w < ε |c|).
+        let off_plane = crate::math::max_or_second((alpha.at0 - 0.5).abs(), (beta.at0 - 0.5).abs());
+        let far = height.at0.abs() > SLAB_REREFERENCE * r || off_plane > 0.5 * SLAB_REREFERENCE;
+        if far {
+            return self.slab_chord_far(seg, r, s_foot, [height, alpha, beta]);
+        }
+        self.slab_chord_at(seg, r, s_foot, [height, alpha, beta])
+    }
+
+    /// The slab chord with the coordinates `[height, α, β]` referred to `s_ref`.
+    #[inline(always)]
+    fn slab_chord_at(
+        &self,
+        seg: &Segment,
+        r: f64,
+        s_ref: f64,
+        [height, alpha, beta]: [Affine; 3],
+    ) -> Option<SlabChord> {
         let local = seg.clip(
             s_ref,
             [(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
@@ -583,6 +590,47 @@ impl Parallelogram {
             local_alpha: alpha,
             local_beta: beta,
         })
+    }
+
+    /// [`slab_chord`](Self::slab_chord) from a foot where a coordinate is far outside
+    /// its range: referred to the middle of the narrowest constraint's crossing
+    /// (clamped into the segment). The chord, if any, lies within that crossing, so
+    /// there every coordinate is within about twice its range (a wider constraint
+    /// changes by less than its own width across the narrowest one); carried there
+    /// from the foot as `c + rate Δs`, a coordinate keeps only the foot's rounding
+    /// `ε |c|`, which moves the chord but not its length. `None` when a far coordinate
+    /// is constant along the segment (to f64 range): the chord is then empty.
+    #[cold]
+    #[inline(never)]
+    fn slab_chord_far(
+        &self,
+        seg: &Segment,
+        r: f64,
+        s_foot: f64,
+        coords: [Affine; 3],
+    ) -> Option<SlabChord> {
+        let centred = [(0.0, r), (0.5, 0.5), (0.5, 0.5)];
+        let mut narrowest: Option<(f64, f64)> = None;
+        for (c, (m, w)) in coords.iter().zip(centred) {
+            let inv = 1.0 / c.rate;
+            if !inv.is_finite() {
+                if !((c.at0 - m).abs() <= w) {
+                    return None;
+                }
+                continue;
+            }
+            let half = w * inv.abs();
+            if narrowest.is_none_or(|(h, _)| half < h) {
+                narrowest = Some((half, (m - c.at0) * inv));
+            }
+        }
+        let s_ref = narrowest.map_or(s_foot, |(_, shift)| seg.clamp(s_foot + shift));
+        let d = s_ref - s_foot;
+        let coords = coords.map(|c| Affine {
+            at0: c.at0 + c.rate * d,
+            rate: c.rate,
+        });
+        self.slab_chord_at(seg, r, s_ref, coords)
     }
 }
 

@@ -35,7 +35,12 @@ fn replay(dir: &str, target: &str) {
         .join("fuzz")
         .join(dir)
         .join(target);
-    let mut files: Vec<PathBuf> = match std::fs::read_dir(&root) {
+    replay_root(&root, dir, target);
+}
+
+/// Replays every file of `root` through `target`'s check.
+fn replay_root(root: &Path, dir: &str, target: &str) {
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(root) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.is_file())
@@ -59,6 +64,26 @@ fn replay(dir: &str, target: &str) {
         failed.len(),
         files.len(),
         failed.join("\n")
+    );
+}
+
+/// Opt-in: `PHOTON_FUZZ_ARTIFACTS=DIR cargo test --test fuzz_replay -- --ignored
+/// artifacts` replays `DIR/<target>/*` (a fuzzer's `artifacts/` directory, which is
+/// not committed) for every target, to re-triage crashes after a fix.
+#[test]
+#[ignore = "opt-in: set PHOTON_FUZZ_ARTIFACTS to a fuzz artifacts directory"]
+fn artifacts() {
+    let dir = std::env::var("PHOTON_FUZZ_ARTIFACTS").expect("PHOTON_FUZZ_ARTIFACTS is not set");
+    let failed: Vec<&str> = checks::TARGETS
+        .into_iter()
+        .filter(|target| {
+            let root = Path::new(&dir).join(target);
+            panic::catch_unwind(|| replay_root(&root, "artifacts", target)).is_err()
+        })
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "targets with failing artifacts: {failed:?}"
     );
 }
 
@@ -1002,7 +1027,6 @@ fn local_chord_resolution_by_hand() {
 /// Observed: 1.3961387336123896e-17 for 1.3680122671372326e-17 at `t = 1e-15` (2.1 %),
 /// value 0 at `t = 1e-17` and `1e-20`, both samplings.
 #[test]
-#[ignore = "crate bug, open: slab_chord loses a narrow edge's chord away from its reference"]
 fn qb1d_narrow_edge_crossed_away_from_reference() {
     use photon_kernels::control_variate::ChordSampling;
     use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
@@ -1063,7 +1087,6 @@ fn qb1d_narrow_edge_crossed_away_from_reference() {
 /// products (`FUZZ_COORD_ULPS`, `a = x̂` so no cancellation), and the value checks'
 /// `64 ε (1 + 3)` plus that. Observed: Jacobian 0, `qb1d` `None`.
 #[test]
-#[ignore = "crate bug, open: area_jacobian overflows its product of squared dual lengths"]
 fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
     use photon_kernels::control_variate::ChordSampling;
     use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
@@ -1121,7 +1144,6 @@ fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
 /// reached, so `slab_chord` and `qb1d` must be `None`. Observed: the chord
 /// `[0, 1e20]` and a value of about `1/(8π r) = 4e4`.
 #[test]
-#[ignore = "crate bug, open: a parallel segment referred to its far end reads height 0"]
 fn slab_chord_parallel_segment_far_end_reference() {
     use photon_kernels::control_variate::ChordSampling;
     use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};

@@ -84,12 +84,19 @@ impl PhotonPlane {
     }
 
     /// The Q-B1D Jacobian `|w_a × w_b| = |a × b| / (|a| |b|)`, from the frame's dual
-    /// vectors: `|a| |b| = |a × b|² |dual_a| |dual_b|`.
+    /// vectors: `|a| = |a × b| |dual_b|` and `|b| = |a × b| |dual_a|`.
+    ///
+    /// # Numerics
+    ///
+    /// `1 / ((|a × b| |dual_b|) |dual_a|)`: the first product is `|a|` and the second
+    /// `1 / sin`, both in range for any plane [`PhotonPlane::new`] accepts (the square
+    /// of their product, `|dual_a|² |dual_b|²`, overflows for an edge of 1e-136 beside
+    /// one of 49 at a sine of 1e-11).
     #[inline]
     #[must_use]
     pub fn area_jacobian(&self) -> f64 {
         let (la2, lb2) = self.frame.dual_lengths_squared();
-        1.0 / (self.frame.area() * math::sqrt(la2 * lb2))
+        1.0 / ((self.frame.area() * math::sqrt(la2)) * math::sqrt(lb2))
     }
 
     /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.

@@ -78,9 +78,11 @@ impl PhotonVolume {
     #[inline]
     #[must_use]
     pub fn jacobian(&self) -> f64 {
+        // The lengths one by one: the product of their squares can overflow or underflow
+        // for edges in range (1e-136 beside 1e2).
         let [a, b, d] = self.frame.edges();
-        let lengths = math::sqrt(a.length_squared() * b.length_squared() * d.length_squared());
-        self.frame.volume() / lengths
+        let lengths = math::sqrt(a.length_squared()) * math::sqrt(b.length_squared());
+        self.frame.volume() / lengths / math::sqrt(d.length_squared())
     }
 
     /// Visibility of the volume point at local coordinates `c`: both legs. Returns
