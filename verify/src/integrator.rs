@@ -22,7 +22,7 @@ use crate::photon::{
     self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, Stored, TraceSettings,
     TraceStats,
 };
-use crate::query::{PrimitiveIndex, Projection, tile_of};
+use crate::query::{PrimitiveIndex, Projection, TILE, tile_of};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use crate::transport::{area_light_pdf, sample_light};
@@ -362,13 +362,12 @@ impl<'a> Pass<'a> {
         )
     }
 
-    /// Renders the image (linear RGB, row-major, one jittered sample per pixel, rows in
-    /// parallel). `None` if `stop` was raised before the pass finished.
+    /// Renders the image (linear RGB, row-major, one jittered sample per pixel, tiles or
+    /// rows in parallel). `None` if `stop` was raised before the pass finished.
     pub fn render(&self, stop: &AtomicBool) -> Option<(Vec<DVec3>, PassStats)> {
         let t1 = std::time::Instant::now();
         let (scene, settings) = (self.scene, &self.settings);
         let cam = scene.camera;
-        let (w, h) = (cam.width as usize, cam.height as usize);
         let camera_inside = scene.in_medium(cam.position);
         // Camera rays query the primitives of their image tile instead of the BVHs.
         let grids = match (&self.prims, Projection::new(&cam)) {
@@ -383,6 +382,26 @@ impl<'a> Pass<'a> {
             }
             _ => false,
         };
+        let image = match (grids, scene.medium) {
+            (true, Some(m)) => self.render_tiles(&m, camera_inside, stop)?,
+            _ => self.render_rows(camera_inside, grids, stop)?,
+        };
+        let mut stats = self.stats();
+        stats.render_seconds = t1.elapsed().as_secs_f64();
+        Some((image, stats))
+    }
+
+    /// The image row by row, each pixel on its own (`pt`, a scene without a medium, or
+    /// a camera without a projection).
+    fn render_rows(
+        &self,
+        camera_inside: bool,
+        grids: bool,
+        stop: &AtomicBool,
+    ) -> Option<Vec<DVec3>> {
+        let (scene, settings) = (self.scene, &self.settings);
+        let cam = scene.camera;
+        let (w, h) = (cam.width as usize, cam.height as usize);
         let rows: Vec<Option<Vec<DVec3>>> = (0..h)
             .into_par_iter()
             .map(|y| {
@@ -392,8 +411,7 @@ impl<'a> Pass<'a> {
                 let mut row = Vec::with_capacity(w);
                 let mut intervals = Vec::new();
                 for x in 0..w {
-                    let mut rng =
-                        Rng::new(settings.seed, camera_stream(self.index), (y * w + x) as u64);
+                    let mut rng = self.pixel_rng(x, y);
                     let [jx, jy] = rng.pair();
                     let dir = cam.direction(x as f64 + jx, y as f64 + jy);
                     row.push(pixel(
@@ -417,9 +435,110 @@ impl<'a> Pass<'a> {
         for row in rows {
             image.extend(row?);
         }
-        let mut stats = self.stats();
-        stats.render_seconds = t1.elapsed().as_secs_f64();
-        Some((image, stats))
+        Some(image)
+    }
+
+    /// The image tile by tile: the camera segments of a tile's pixels are queried
+    /// together, each candidate primitive of the tile against all of them in turn, so a
+    /// primitive is read from memory once per tile instead of once per pixel. Every
+    /// pixel draws from its own generator in the same order as alone, so the image does
+    /// not depend on the thread count.
+    fn render_tiles(
+        &self,
+        m: &crate::scene::Medium,
+        camera_inside: bool,
+        stop: &AtomicBool,
+    ) -> Option<Vec<DVec3>> {
+        match m.hg() {
+            Some(hg) => self.render_tiles_in(&kernel_medium(m, hg), camera_inside, stop),
+            None => self.render_tiles_in(&kernel_medium(m, Isotropic), camera_inside, stop),
+        }
+    }
+
+    fn render_tiles_in<P: Phase + Send + Sync>(
+        &self,
+        medium: &KMedium<P>,
+        camera_inside: bool,
+        stop: &AtomicBool,
+    ) -> Option<Vec<DVec3>> {
+        let (scene, settings) = (self.scene, &self.settings);
+        let cam = scene.camera;
+        let (w, h) = (cam.width as usize, cam.height as usize);
+        let tile = TILE as usize;
+        let (tiles_x, tiles_y) = (w.div_ceil(tile), h.div_ceil(tile));
+        let tiles: Vec<Option<Vec<(usize, DVec3)>>> = (0..tiles_x * tiles_y)
+            .into_par_iter()
+            .map(|t| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let (tx, ty) = (t % tiles_x, t / tiles_x);
+                let mut batch = Batch::default();
+                let mut intervals = Vec::new();
+                let mut rngs = Vec::with_capacity(tile * tile);
+                let mut rays = Vec::with_capacity(tile * tile);
+                let mut index = Vec::with_capacity(tile * tile);
+                for y in ty * tile..((ty + 1) * tile).min(h) {
+                    for x in tx * tile..((tx + 1) * tile).min(w) {
+                        let mut rng = self.pixel_rng(x, y);
+                        let [jx, jy] = rng.pair();
+                        let dir = cam.direction(x as f64 + jx, y as f64 + jy);
+                        let ray = CameraRay::new(
+                            scene,
+                            medium,
+                            cam.position,
+                            dir,
+                            camera_inside,
+                            &mut intervals,
+                            &mut batch,
+                            rngs.len(),
+                        );
+                        rngs.push(rng);
+                        rays.push(ray);
+                        index.push(y * w + x);
+                    }
+                }
+                let mut out = vec![DVec3::ZERO; batch.segs.len()];
+                volume(
+                    scene,
+                    settings,
+                    medium,
+                    self.prims.as_ref(),
+                    self.r,
+                    &batch,
+                    &mut rngs,
+                    &mut out,
+                    &self.counters,
+                    Some(t as u32),
+                );
+                let pixels = rays
+                    .iter()
+                    .zip(&mut rngs)
+                    .zip(index)
+                    .map(|((ray, rng), i)| {
+                        (i, ray.finish(scene, settings, medium, &batch, &out, rng))
+                    })
+                    .collect();
+                Some(pixels)
+            })
+            .collect();
+        let mut image = vec![DVec3::ZERO; w * h];
+        for tile in tiles {
+            for (i, l) in tile? {
+                image[i] = l;
+            }
+        }
+        Some(image)
+    }
+
+    /// The generator of pixel `(x, y)` in this pass.
+    fn pixel_rng(&self, x: usize, y: usize) -> Rng {
+        let w = self.scene.camera.width as usize;
+        Rng::new(
+            self.settings.seed,
+            camera_stream(self.index),
+            (y * w + x) as u64,
+        )
     }
 
     /// The counters so far.
@@ -522,40 +641,119 @@ fn pixel_in<P: Phase + Send + Sync>(
     counters: &Counters,
     tile: Option<u32>,
 ) -> DVec3 {
-    let sigma_t = medium.sigma_t();
-    // Beyond 50 optical depths the camera transmittance is below 2e-22.
-    let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
-    let t_max = scene.clip_distance.map_or(t_max, |d| d.min(t_max));
-    let hit = scene.medium_intervals(origin, dir, t_max, inside, None, intervals);
-    let mut l = DVec3::ZERO;
-    let mut tr_before = 1.0;
-    for &(s0, s1) in intervals.iter() {
-        let Some(seg) = Segment::new(origin + dir * s0, dir, 0.0, s1 - s0) else {
-            continue;
-        };
-        counters.segments.fetch_add(1, Ordering::Relaxed);
-        let v = volume(scene, settings, medium, prims, r, &seg, rng, counters, tile);
-        l += v * tr_before;
-        tr_before *= (-sigma_t * (s1 - s0)).exp();
-    }
-    if !settings.volume_only
-        && let Some(h) = hit
-    {
-        l += surface(
-            scene,
-            settings,
-            medium,
-            origin,
-            dir,
-            tr_before,
-            Some(h),
-            rng,
-        );
-    }
-    l
+    let mut batch = Batch::default();
+    let ray = CameraRay::new(scene, medium, origin, dir, inside, intervals, &mut batch, 0);
+    let mut out = vec![DVec3::ZERO; batch.segs.len()];
+    volume(
+        scene,
+        settings,
+        medium,
+        prims,
+        r,
+        &batch,
+        std::slice::from_mut(rng),
+        &mut out,
+        counters,
+        tile,
+    );
+    ray.finish(scene, settings, medium, &batch, &out, rng)
 }
 
-/// The volume component along one medium segment.
+/// The camera side of a pixel: its ray, where its medium segments are in a [`Batch`],
+/// the transmittance through all of them, and the first surface.
+struct CameraRay {
+    origin: DVec3,
+    dir: DVec3,
+    /// The indices of this ray's segments in the batch.
+    segs: std::ops::Range<usize>,
+    /// The camera transmittance to the first surface.
+    tr: f64,
+    hit: Option<crate::transport::SurfaceHit>,
+}
+
+impl CameraRay {
+    /// The ray's medium intervals, appended to `batch` as segments of pixel `pixel`
+    /// (with the transmittance before each).
+    #[allow(clippy::too_many_arguments)]
+    fn new<P: Phase>(
+        scene: &Scene,
+        medium: &KMedium<P>,
+        origin: DVec3,
+        dir: DVec3,
+        inside: bool,
+        intervals: &mut Vec<(f64, f64)>,
+        batch: &mut Batch,
+        pixel: usize,
+    ) -> Self {
+        let sigma_t = medium.sigma_t();
+        // Beyond 50 optical depths the camera transmittance is below 2e-22.
+        let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
+        let t_max = scene.clip_distance.map_or(t_max, |d| d.min(t_max));
+        let hit = scene.medium_intervals(origin, dir, t_max, inside, None, intervals);
+        let first = batch.segs.len();
+        let mut tr = 1.0;
+        for &(s0, s1) in intervals.iter() {
+            if let Some(seg) = Segment::new(origin + dir * s0, dir, 0.0, s1 - s0) {
+                batch.segs.push(seg);
+                batch.pixel.push(pixel);
+                batch.tr_before.push(tr);
+            }
+            tr *= (-sigma_t * (s1 - s0)).exp();
+        }
+        Self {
+            origin,
+            dir,
+            segs: first..batch.segs.len(),
+            tr,
+            hit,
+        }
+    }
+
+    /// The pixel's radiance: the volume radiance `out` of its segments, each through
+    /// the transmittance before it, and the surface component.
+    fn finish<P: Phase>(
+        &self,
+        scene: &Scene,
+        settings: &Settings,
+        medium: &KMedium<P>,
+        batch: &Batch,
+        out: &[DVec3],
+        rng: &mut Rng,
+    ) -> DVec3 {
+        let mut l = DVec3::ZERO;
+        for k in self.segs.clone() {
+            l += out[k] * batch.tr_before[k];
+        }
+        if !settings.volume_only
+            && let Some(h) = self.hit
+        {
+            l += surface(
+                scene,
+                settings,
+                medium,
+                self.origin,
+                self.dir,
+                self.tr,
+                Some(h),
+                rng,
+            );
+        }
+        l
+    }
+}
+
+/// Medium segments of camera rays queried together, and the pixel (index into the
+/// batch's random-number generators) each belongs to.
+#[derive(Default)]
+struct Batch {
+    segs: Vec<Segment>,
+    pixel: Vec<usize>,
+    /// The camera transmittance before each segment.
+    tr_before: Vec<f64>,
+}
+
+/// The volume component along each segment of `batch` into `out` (the segments of
+/// one image tile, or one ray's): `rngs[batch.pixel[k]]` draws segment `k`'s numbers.
 #[allow(clippy::too_many_arguments)]
 fn volume<P: Phase + Send + Sync>(
     scene: &Scene,
@@ -563,15 +761,22 @@ fn volume<P: Phase + Send + Sync>(
     kmedium: &KMedium<P>,
     prims: Option<&Primitives>,
     r: f64,
-    seg: &Segment,
-    rng: &mut Rng,
+    batch: &Batch,
+    rngs: &mut [Rng],
+    out: &mut [DVec3],
     counters: &Counters,
     tile: Option<u32>,
-) -> DVec3 {
+) {
+    let segs = &batch.segs[..];
+    counters
+        .segments
+        .fetch_add(segs.len() as u64, Ordering::Relaxed);
     let Some(prims) = prims else {
-        return pt_volume(scene, settings, kmedium, seg, rng);
+        for (k, seg) in segs.iter().enumerate() {
+            out[k] = pt_volume(scene, settings, kmedium, seg, &mut rngs[batch.pixel[k]]);
+        }
+        return;
     };
-    let mut l = DVec3::ZERO;
     let mut evals = 0u64;
     let mut rays = 0u64;
     let mut skipped = 0u64;
@@ -580,41 +785,44 @@ fn volume<P: Phase + Send + Sync>(
     } else {
         ChordSampling::Naive
     };
-    let (o, w, s_max) = (seg.origin(), seg.dir(), seg.s_max());
     let kernel = settings.kernel;
     // Beams: all of bb1d, or single scattering for planes and volumes.
-    prims.beams.for_each_candidate(tile, o, w, s_max, |_, b| {
+    prims.beams.for_each_candidate_batch(tile, segs, |_, b, k| {
         evals += 1;
-        if let Some(c) = bb1d(kmedium, &b.prim, seg, kernel, r) {
-            l += b.power() * c.value;
+        if let Some(c) = bb1d(kmedium, &b.prim, &segs[k], kernel, r) {
+            out[k] += b.power() * c.value;
         }
     });
     match settings.estimator {
         Estimator::Pp3d => {
-            let u = rng.uniform();
-            if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, u) {
-                let y = seg.at(camera.0);
-                prims.points.for_each_at_point(y, |_, p| {
-                    evals += 1;
-                    if let Some(c) = pp3d(kmedium, &p.prim, seg, camera, kernel, r) {
-                        l += p.power() * c.value;
-                    }
-                });
+            for (k, seg) in segs.iter().enumerate() {
+                let u = rngs[batch.pixel[k]].uniform();
+                if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, seg.s_max(), u) {
+                    let y = seg.at(camera.0);
+                    prims.points.for_each_at_point(y, |_, p| {
+                        evals += 1;
+                        if let Some(c) = pp3d(kmedium, &p.prim, seg, camera, kernel, r) {
+                            out[k] += p.power() * c.value;
+                        }
+                    });
+                }
             }
         }
         Estimator::Pb2d | Estimator::Pb3d => {
             let is_2d = settings.estimator == Estimator::Pb2d;
-            prims.points.for_each_candidate(tile, o, w, s_max, |_, p| {
-                evals += 1;
-                let c = if is_2d {
-                    pb2d(kmedium, &p.prim, seg, kernel, r)
-                } else {
-                    pb3d(kmedium, &p.prim, seg, r)
-                };
-                if let Some(c) = c {
-                    l += p.power() * c.value;
-                }
-            });
+            prims
+                .points
+                .for_each_candidate_batch(tile, segs, |_, p, k| {
+                    evals += 1;
+                    let c = if is_2d {
+                        pb2d(kmedium, &p.prim, &segs[k], kernel, r)
+                    } else {
+                        pb3d(kmedium, &p.prim, &segs[k], r)
+                    };
+                    if let Some(c) = c {
+                        out[k] += p.power() * c.value;
+                    }
+                });
         }
         _ => {}
     }
@@ -622,41 +830,49 @@ fn volume<P: Phase + Send + Sync>(
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
         let info = &prims.plane_info;
-        prims.planes.for_each_candidate(tile, o, w, s_max, |i, q| {
-            evals += 1;
-            let group = info.group(i);
-            let visible = shadow_test(scene, info.blockers(i), &mut rays, &mut skipped);
-            // The kernel weight is the grey part of the power, the group's chroma the rest.
-            let c = if blurred {
-                let u = [rng.uniform()];
-                qb1d(kmedium, q, seg, r, &u, sampling, visible)
-            } else {
-                qb0d(kmedium, q, seg, visible)
-            };
-            if let Some(c) = c {
-                l += group.chroma * c.value;
-            }
-        });
+        prims
+            .planes
+            .for_each_candidate_batch(tile, segs, |i, q, k| {
+                evals += 1;
+                let group = info.group(i);
+                let visible = shadow_test(scene, info.blockers(i), &mut rays, &mut skipped);
+                // The kernel weight is the grey part of the power, the group's chroma the rest.
+                let c = if blurred {
+                    let u = [rngs[batch.pixel[k]].uniform()];
+                    qb1d(kmedium, q, &segs[k], r, &u, sampling, visible)
+                } else {
+                    qb0d(kmedium, q, &segs[k], visible)
+                };
+                if let Some(c) = c {
+                    out[k] += group.chroma * c.value;
+                }
+            });
     }
     match settings.estimator {
-        Estimator::Vb => prims.volumes.for_each_candidate(tile, o, w, s_max, |_, v| {
-            evals += 1;
-            let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
-            let u = [rng.uniform()];
-            if let Some(c) = vb(kmedium, &v.prim, seg, &u, sampling, visible) {
-                l += v.power() * c.value;
-            }
-        }),
+        Estimator::Vb => prims
+            .volumes
+            .for_each_candidate_batch(tile, segs, |_, v, k| {
+                evals += 1;
+                let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
+                let u = [rngs[batch.pixel[k]].uniform()];
+                if let Some(c) = vb(kmedium, &v.prim, &segs[k], &u, sampling, visible) {
+                    out[k] += v.power() * c.value;
+                }
+            }),
         Estimator::Vp0d => {
-            if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, s_max, rng.uniform()) {
-                let y = seg.at(camera.0);
-                prims.volumes.for_each_at_point(y, |_, v| {
-                    evals += 1;
-                    let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
-                    if let Some(c) = vp0d(kmedium, &v.prim, seg, camera, visible) {
-                        l += v.power() * c.value;
-                    }
-                });
+            for (k, seg) in segs.iter().enumerate() {
+                let u = rngs[batch.pixel[k]].uniform();
+                if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, seg.s_max(), u) {
+                    let y = seg.at(camera.0);
+                    prims.volumes.for_each_at_point(y, |_, v| {
+                        evals += 1;
+                        let visible =
+                            shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
+                        if let Some(c) = vp0d(kmedium, &v.prim, seg, camera, visible) {
+                            out[k] += v.power() * c.value;
+                        }
+                    });
+                }
             }
         }
         _ => {}
@@ -664,7 +880,6 @@ fn volume<P: Phase + Send + Sync>(
     counters.evaluations.fetch_add(evals, Ordering::Relaxed);
     counters.shadow_rays.fetch_add(rays, Ordering::Relaxed);
     counters.skipped.fetch_add(skipped, Ordering::Relaxed);
-    l
 }
 
 /// What can block a volume's shadow rays.

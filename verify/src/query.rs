@@ -56,25 +56,36 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
             .get_or_init(|| TileGrid::build(proj, self.items.iter().map(&hull)));
     }
 
-    /// Calls `f` for every primitive that a camera ray through image tile `tile` may
-    /// meet (a superset, in ascending index order); with `tile` `None`, or before
-    /// [`prepare_camera_grid`](Self::prepare_camera_grid), for every primitive whose box
-    /// the ray may cross, as [`for_each_on_ray`](Self::for_each_on_ray).
-    pub fn for_each_candidate(
+    /// Calls `f(i, prim, k)` for every primitive `i` that segment `k` of `segs` may meet
+    /// (a superset: the kernel decides). With `tile` and the grid of
+    /// [`prepare_camera_grid`](Self::prepare_camera_grid), `segs` are segments of camera
+    /// rays through that image tile and the candidates are the tile's, primitive by
+    /// primitive in ascending index order, each against every segment in turn, so a
+    /// primitive is read from memory once per batch; otherwise segment by segment, the
+    /// primitives whose box the segment may cross, as
+    /// [`for_each_on_ray`](Self::for_each_on_ray).
+    pub fn for_each_candidate_batch(
         &self,
         tile: Option<u32>,
-        origin: DVec3,
-        dir: DVec3,
-        s_max: f64,
-        mut f: impl FnMut(u32, &T),
+        segs: &[photon_kernels::geometry::Segment],
+        mut f: impl FnMut(u32, &T, usize),
     ) {
         match (tile, self.grid.get()) {
             (Some(t), Some(grid)) => {
                 for &i in grid.tile(t) {
-                    f(i, &self.items[i as usize]);
+                    let prim = &self.items[i as usize];
+                    for k in 0..segs.len() {
+                        f(i, prim, k);
+                    }
                 }
             }
-            _ => self.for_each_on_ray(origin, dir, s_max, f),
+            _ => {
+                for (k, seg) in segs.iter().enumerate() {
+                    self.for_each_on_ray(seg.origin(), seg.dir(), seg.s_max(), |i, prim| {
+                        f(i, prim, k);
+                    });
+                }
+            }
         }
     }
 
