@@ -908,8 +908,9 @@ fn shadow_test<'a>(
         // The BVH's own exact test, on the triangles it could report.
         Blockers::Triangles(ids) => {
             *rays += 1;
+            let ray = crate::scene::bvh::ShadowSegment::new(p, d, dist);
             !ids.iter()
-                .any(|&t| crate::scene::bvh::blocks(&scene.triangles[t as usize], p, d, dist))
+                .any(|&t| ray.blocked_by(&scene.triangles[t as usize]))
         }
         Blockers::Scene => {
             *rays += 1;

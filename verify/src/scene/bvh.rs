@@ -129,17 +129,49 @@ pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f
 /// of the coordinates (far above the rounding of either test), cannot cross it.
 #[inline]
 pub fn blocks(tri: &Triangle, origin: DVec3, dir: DVec3, dist: f64) -> bool {
-    let end = origin + dir * dist;
-    let (h0, h1) = (
-        tri.normal.dot(origin - tri.p0),
-        tri.normal.dot(end - tri.p0),
-    );
-    let scale = origin.abs().max(end.abs()).max(tri.p0.abs()).max_element();
-    let m = 1e-9 * scale;
-    if (h0 > m && h1 > m) || (h0 < -m && h1 < -m) {
-        return false;
+    ShadowSegment::new(origin, dir, dist).blocked_by(tri)
+}
+
+/// A shadow ray's open segment `(0, dist)` along the unit `dir` from `origin`, with what
+/// [`blocks`] needs of it computed once for a list of triangles: its end and the size
+/// of its coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowSegment {
+    origin: DVec3,
+    dir: DVec3,
+    dist: f64,
+    end: DVec3,
+    /// The largest absolute coordinate of its ends.
+    scale: f64,
+}
+
+impl ShadowSegment {
+    /// The segment.
+    #[inline]
+    pub fn new(origin: DVec3, dir: DVec3, dist: f64) -> Self {
+        let end = origin + dir * dist;
+        Self {
+            origin,
+            dir,
+            dist,
+            end,
+            scale: origin.abs().max(end.abs()).max_element(),
+        }
     }
-    intersect(tri, origin, dir, 0.0, dist).is_some()
+
+    /// [`blocks`] for this segment.
+    #[inline]
+    pub fn blocked_by(&self, tri: &Triangle) -> bool {
+        let (h0, h1) = (
+            tri.normal.dot(self.origin - tri.p0),
+            tri.normal.dot(self.end - tri.p0),
+        );
+        let m = 1e-9 * self.scale.max(tri.p0.abs().max_element());
+        if (h0 > m && h1 > m) || (h0 < -m && h1 < -m) {
+            return false;
+        }
+        intersect(tri, self.origin, self.dir, 0.0, self.dist).is_some()
+    }
 }
 
 impl TriangleBvh {
