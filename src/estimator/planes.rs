@@ -95,8 +95,15 @@ impl PhotonPlane {
     #[inline]
     #[must_use]
     pub fn area_jacobian(&self) -> f64 {
+        1.0 / self.inv_area_jacobian()
+    }
+
+    /// `1 / |w_a × w_b| = |a| |b| / |a × b|`, with no division: what the estimators
+    /// multiply by.
+    #[inline]
+    fn inv_area_jacobian(&self) -> f64 {
         let (la2, lb2) = self.frame.dual_lengths_squared();
-        1.0 / ((self.frame.area() * math::sqrt(la2)) * math::sqrt(lb2))
+        (self.frame.area() * math::sqrt(la2)) * math::sqrt(lb2)
     }
 
     /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.
@@ -208,7 +215,7 @@ pub fn qb1d<P: Phase>(
     )?;
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
-    let jacobian = plane.area_jacobian();
-    let value = sigma_s * sigma_s * phase * plane.weight * integral / (2.0 * r * jacobian);
-    Contribution::finite(value, slab.chord, jacobian, u.len() as u32)
+    let inv_jacobian = plane.inv_area_jacobian();
+    let value = sigma_s * sigma_s * phase * plane.weight * integral * inv_jacobian / (2.0 * r);
+    Contribution::finite(value, slab.chord, 1.0 / inv_jacobian, u.len() as u32)
 }
