@@ -50,7 +50,7 @@ pub const BOUNDS: &[Bound] = &[
         "value",
         None,
         2.0,
-        "exp of one rounded product: ½ ε in σt, amplified by κ = τ (that is `cond`), plus libm exp's < 1 ulp",
+        "exp of one rounded product: ½ ε in σt, amplified by κ = τ (that is `cond`), plus the crate's table-driven exp (< 0.52 ulp)",
     ),
     b(
         "chord_integral",
