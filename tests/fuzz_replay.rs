@@ -1175,3 +1175,154 @@ fn slab_chord_parallel_segment_far_end_reference() {
     );
     assert!(q.is_none(), "qb1d {q:?} for a segment 0.71 from the plane");
 }
+
+/// **Check** bug (fixed): the 19 `pb3d` artifacts that still failed on 6d1188c and
+/// 32906b3 (of 523) compared the kernel with the integral over the **global** chord
+/// `s+ − s−`, whose ends are rounded to the ulp of `s`; the kernel integrates the local
+/// span. Minimised as `fuzz/regressions/pb3d/tiny-ball-global-length-rounded`: a ball of
+/// `r = 1.0387860255978937e-13` (bits `0x3d3d3d3dff040404`) around `(61, 61, 61)`, the
+/// segment `(61, 61, 0) + s ẑ`, `s ∈ [61, 65]`, starts at the centre's foot, so the
+/// chord is `s ∈ [61, 61 + r]`, but `61 + r` rounds to 15 ulps of 61 (1.066e-13): the
+/// old reference was 2.6% high. The check now builds its own local chord
+/// (`checks::ball_local_ref`), and here finds the length undetermined (see below).
+///
+/// By hand (σ_s = 0.4080810546875, σ_a = 0, Φ = 61): `value = (1/4π) Φ 3/(4π r³) ∫`,
+/// `∫ = e^{−61σ} (1 − e^{−σr})/σ = e^{−61σ} r (1 − σr/2)` to O((σr)²) = 1e-27
+/// (`61σ` is exact in f64). mpmath at 100 digits: 1660010370041997.96; kernel
+/// 1660010370041998.2.
+#[test]
+fn pb3d_tiny_ball_global_length_rounded_hand_value() {
+    use photon_kernels::estimator::{Medium, PhotonPoint, pb3d};
+    use photon_kernels::phase::Isotropic;
+    use std::f64::consts::PI;
+    let (sigma, weight, r) = (0.4080810546875, 61.0, 1.0387860255978937e-13);
+    let centre = DVec3::new(61.0, 61.0, 61.0);
+    let photon = PhotonPoint::new(centre, DVec3::Z, weight).unwrap();
+    let sc = SegCase {
+        o: DVec3::new(61.0, 61.0, 0.0),
+        w: DVec3::Z,
+        s_min: 61.0,
+        s_max: 65.0,
+    };
+    let seg = sc.segment().unwrap();
+    let medium = Medium::new(sigma, 0.0, Isotropic).unwrap();
+    let c = pb3d(&medium, &photon, &seg, r).expect("the segment starts at the centre");
+    let want = 0.25 / PI * weight * 3.0 / (4.0 * PI * r * r)
+        * (-61.0 * sigma).exp()
+        * (1.0 - 0.5 * sigma * r);
+    let eps = checks::tolerance::EPS;
+    let tol = checks::tolerance::FUZZ_VALUE_ULPS * eps * (1.0 + 61.0 * sigma);
+    assert!(
+        (c.value - want).abs() <= tol * want,
+        "pb3d {:?}, expected {want:?} (chord {:?})",
+        c.value,
+        c.chord
+    );
+    // The check's own chord: `σ ∈ [0, r]` about `s_c = 61`, length `r` exactly. Its
+    // length bound exceeds `r`: one end is the segment's start, the other the sphere at
+    // the foot `−q·w`, which f64 gives only to `K ε (|q| + |s_f|)` = 1.7e-12 in general
+    // (exact here by luck), so the fuzz check does not compare this value; this test
+    // does, by hand.
+    let (s_c, lr) = checks::ball_local_ref(&sc, sc.o - centre, r);
+    assert_eq!(
+        (s_c, lr.lo, lr.hi),
+        (61.0, 0.0, r),
+        "check's local chord {lr:?}"
+    );
+    assert!(lr.len_err > r, "{lr:?}");
+    // The global chord is the one that cannot carry it.
+    assert!((c.chord.length() - r).abs() > 0.02 * r, "{:?}", c.chord);
+}
+
+/// **Check** bug (fixed): 6 of the 19 `pb3d` artifacts also lacked the chord's
+/// conditioning in the value bound. Minimised as
+/// `fuzz/regressions/pb3d/grazing-ball-conditioning`: the chord runs from the segment's
+/// start `s_min = 0.015625` to the sphere, whose crossing is computed from `o − c`,
+/// rounded by `ε |o − c|`, so the end errs by `K ε (|q| + |s_f| + r)` absolute, over a
+/// chord of 2.16e-5 (relative 2e-11; the old bound was 1.5e-14). The kernel is
+/// 1.7e-13 from mpmath (100 digits, the quadratic `|q + s w|² = r²` with `w` as given,
+/// `∫ e^{−σ_t s}` by `expm1`): 2623323754.3871486021. The check's bound (see
+/// `checks::ball_local_ref`) now includes that term; the unminimised artifacts'
+/// grazing cases (a 1.04e-13 gap to a ball of `r = 61`, kernel 2% from mpmath) are
+/// beyond `FUZZ_VALUE_MAX_REL` and not compared (`grazing-ball-gap-rounded`).
+#[test]
+fn pb3d_grazing_ball_chord_within_conditioning() {
+    use photon_kernels::estimator::{Medium, PhotonPoint, pb3d};
+    use photon_kernels::phase::Isotropic;
+    let centre = DVec3::new(111.0, 0.0, 0.0);
+    let photon = PhotonPoint::new(centre, DVec3::X, 47.0).unwrap();
+    let c = std::f64::consts::FRAC_1_SQRT_2;
+    let o = DVec3::new(111.01104854345604, 0.0, 0.01106380201227166);
+    let w = DVec3::new(-c, 0.0, -c);
+    let seg = Segment::new(o, w, 0.015625, 0.01568603515625).unwrap();
+    let r = 1.52587890625e-5;
+    let medium = Medium::new(0.99615478515625, 1.0, Isotropic).unwrap();
+    let got = pb3d(&medium, &photon, &seg, r).expect("the segment enters the ball");
+    let want = 2_623_323_754.387_148_6; // mpmath, 100 digits: 2623323754.3871486021
+    let q = o - centre;
+    let len = 2.15792e-5; // mpmath: the chord's length (6 digits suffice for a bound)
+    let x_err = checks::tolerance::FUZZ_COORD_ULPS
+        * checks::tolerance::EPS
+        * (q.length() + q.dot(w).abs() + r);
+    assert!(
+        (got.value - want).abs() <= x_err / len * want,
+        "pb3d {:?}, expected {want:?} within {:e}",
+        got.value,
+        x_err / len
+    );
+}
+
+/// **Crate** (open; 2 crashes of the 420-second `parallelepiped_chord` run on 32906b3,
+/// `crash-ce8abec7…` and `crash-4e9712bf…`): `Parallelepiped::chord` anchors the
+/// coordinates at the computed crossing `σ_i = −q·n_i / (w·n_i)` of the chosen pair
+/// and reads the other two there by the face formula `∓(q × w)·e_k / (w·n_i)`, which
+/// gives them at the **exact** crossing. When `n_i = e_j × e_k` is the cross product
+/// of two nearly (anti)parallel edges, its rounding (`ε |e_j| |e_k|`, here 6e4 times
+/// `ε |n_i|`) moves `σ_i` by up to `ε |q| |e_j| |e_k| / |w·n_i|` while the face values do
+/// not move, so a coordinate with rate `r_j` is off by `r_j δσ_i` along the whole chord.
+/// Here `b ≈ −d` (sine 3.8e-6), `a` 2e-14 long, normalised determinant 1.33e-7: the
+/// α pair is chosen (`w·n_a/det = 8.2e14`), `σ_i` is 9.8e-13 off the exact crossing
+/// (exact `s = −2.30e-14`, computed 9.57e-13), and β, with rate 3.1e6, is off 3.0e-6.
+///
+/// Expected: β at `s = 9.583177325159686e-13` by Cramer's rule at 100 digits (mpmath)
+/// on the exact f64 inputs, 0.96861570587478; the fuzz check's f64 Cramer's rule gives
+/// 0.9686157059281 (5e-11 off). Tolerance: β's conditioning
+/// `K ε |o − p| / (|b| D)` = 1.0e-7 (`D` the normalised determinant, mpmath). Observed:
+/// 0.9686126709154382. (The other file: edges `a ≈ 274 b`, `d` 1.3e-32 long; α off
+/// 3.4e-6 for a bound of 1.2e-6.) Both fail identically on bfccb14 (before 32906b3): not
+/// from that change. Regression file: none, so `cargo test` stays green.
+#[test]
+#[ignore = "crate bug, open: Parallelepiped::chord places face-formula coordinates at a crossing σ_i rounded by its normal's cancellation"]
+fn parallelepiped_chord_crossing_from_cancelled_normal() {
+    use photon_kernels::geometry::Parallelepiped;
+    let p = DVec3::new(0.0, 0.9997100830078125, 0.9999847412109375);
+    let a = DVec3::new(
+        -1.4720548970741545e-14,
+        1.0407570225060865e-14,
+        1.0410429578572947e-14,
+    );
+    let b = DVec3::new(
+        0.21061905829478958,
+        -0.9355233107624342,
+        -0.13655128534039676,
+    );
+    let d = DVec3::new(-0.2106160638285855, 0.9355242682875081, 0.1365493439291475);
+    let o = DVec3::new(0.20400828859701997, 0.09355035028243736, 0.8677194360027838);
+    let w = DVec3::new(0.0, -0.7071067811865475, 0.7071067811865475);
+    let seg = Segment::new(o, w, 2.0818e-14, 0.07344055175783332).unwrap();
+    let vol = Parallelepiped::new(p, a, b, d).expect("normalised determinant 1.33e-7");
+    let bc = vol
+        .chord(&seg)
+        .expect("the segment starts inside the box's band");
+    let s = 9.583177325159686e-13;
+    let want = 0.96861570587478; // mpmath, Cramer's rule at 100 digits
+    let d_norm = 1.332e-7; // mpmath, |det| / (|a| |b| |d|)
+    let tol = checks::tolerance::FUZZ_COORD_ULPS * checks::tolerance::EPS * (o - p).length()
+        / (b.length() * d_norm);
+    let got = bc.coords[1].at(s);
+    assert!(
+        (got - want).abs() <= tol,
+        "β({s:?}) = {got:?}, expected {want:?} within {tol:e} (chord {:?})",
+        bc.chord
+    );
+}

@@ -2276,6 +2276,93 @@ impl Pb3dInput {
     }
 }
 
+/// The check's own chord of the segment through the ball `|x − c| ≤ r` in
+/// `σ = s − s_c`, `s_c` the foot of the perpendicular from the centre clamped into
+/// the segment, with an error bound for its length from the chord's conditioning
+/// (the ball's counterpart of [`local_chord_ref`]; `q = o − c`).
+///
+/// Why local: the 19 `pb3d` artifacts that failed on 6d1188c..32906b3 all compared the
+/// kernel with the integral over the **global** chord `s+ − s−`, whose ends are
+/// rounded to the ulp of `s`: a ball of `r = 2e-24` crossed at `s ≈ 0.87` has global
+/// length 0 (reference 0, kernel 5.78e43, mpmath 5.78e43), one of `r = 1.5e-5` grazed
+/// at `s ≈ 0.016` a global length off by 1.1e-11 (kernel within 7e-17 of mpmath).
+///
+/// The bound. The perpendicular `p = q + w s_f` (`s_f = −q·w`) errs by
+/// `δx = K ε (|q| + |s_f| + r) + |w·w − 1| |s_f|` (the rounding of `o − c`, of the
+/// dot product and of a direction unit only to `|w·w − 1|`), and so do `|p|` and
+/// `s_f`. The half-chord `h = √((r − |p|)(r + |p|))` then errs by
+/// `δ(h²)/h`, `δ(h²) = 2 |p| δx + K ε r²`: the grazing conditioning, `r δx / h²`
+/// relative (a ball of `r = 61` grazed at 1.04e-13 from its surface: `o − c` alone
+/// rounds the gap by 3%, and the kernel is off 2% from mpmath, as is any f64 route
+/// from `o − c`). An end on the sphere is at `(s_f − s_c) ± h`, error
+/// `δx + K ε |s_f − s_c| + δh`; an end at the segment's end `s_min − s_c` carries
+/// one rounding. Both ends on the sphere, no segment end within error: the foot's
+/// error cancels and the length errs by `2 δh` (+ K ε h); otherwise by the sum of
+/// the ends' errors, each the largest among the candidates within error of it (as in
+/// [`local_chord_ref`]).
+#[must_use]
+pub fn ball_local_ref(seg: &SegCase, q: DVec3, r: f64) -> (f64, LocalRef) {
+    let k_eps = FUZZ_COORD_ULPS * EPS;
+    let s_f = -q.dot(seg.w);
+    let s_c = s_f.clamp(seg.s_min, seg.s_max);
+    let d = scaled_length(q + seg.w * s_f);
+    let dx = k_eps * (x_scale(q, s_f) + r) + seg.unit_err() * s_f.abs();
+    let h = ((r - d) * (r + d)).max(0.0).sqrt();
+    let dh = (2.0 * d * dx + k_eps * r * r) / h;
+    let foot = s_f - s_c;
+    let e_sphere = dx + k_eps * (foot.abs() + h) + dh;
+    let (first, last) = (seg.s_min - s_c, seg.s_max - s_c);
+    let lower = [
+        (first, k_eps * first.abs(), false),
+        (foot - h, e_sphere, true),
+    ];
+    let upper = [
+        (last, k_eps * last.abs(), false),
+        (foot + h, e_sphere, true),
+    ];
+    let lo = if lower[1].0 > lower[0].0 {
+        lower[1]
+    } else {
+        lower[0]
+    };
+    let hi = if upper[1].0 < upper[0].0 {
+        upper[1]
+    } else {
+        upper[0]
+    };
+    let contenders = |cands: &[(f64, f64, bool)], end: (f64, f64, bool)| {
+        let near: Vec<_> = cands
+            .iter()
+            .filter(|c| (c.0 - end.0).abs() <= c.1 + end.1)
+            .collect();
+        let err = near.iter().map(|c| c.1).fold(0.0, f64::max);
+        (err, near.iter().all(|c| c.2 == end.2))
+    };
+    let (e_lo, lo_alone) = contenders(&lower, lo);
+    let (e_hi, hi_alone) = contenders(&upper, hi);
+    let len_err = if lo.2 && hi.2 && lo_alone && hi_alone {
+        2.0 * dh + k_eps * h
+    } else {
+        e_lo + e_hi
+    };
+    let hi_end = hi.0.max(lo.0);
+    (
+        s_c,
+        LocalRef {
+            lo: lo.0,
+            hi: hi_end,
+            len_err: if len_err.is_nan() {
+                f64::INFINITY
+            } else {
+                len_err
+            },
+            pos_err: e_lo.max(e_hi),
+            resolution: 0.0,
+            partial: false,
+        },
+    )
+}
+
 /// Target `pb3d`: `Some` exactly where the ball chord is, the chord is the ball
 /// chord, the value finite and non-negative, and for an isotropic medium equal to
 /// `(1/4π) (σ_s/σ_t) Φ · 3/(4π r³) · ∫ Tr` by the independent integral.
@@ -2328,9 +2415,17 @@ pub fn check_pb3d(case: &Pb3dCase) {
         (Some(c), Some(ch)) => {
             check_contribution("pb3d", case, &c, &case.seg, true, judge);
             assert_eq!(c.chord, ch, "pb3d chord is not the ball chord\n{case:?}");
-            if iso && judge {
-                let want = want.unwrap_or(f64::NAN);
-                let rel = value_rel(sigma_t * (ch.s_minus + ch.s_plus), 0.0);
+            // The value over the check's own local chord (`ball_local_ref`), not the
+            // global `s+ − s−`; its bound adds the local length's relative error and
+            // the ends' position error through the exponent's rate `σ_t`.
+            let (s_c, lr) = ball_local_ref(&case.seg, case.seg.o - case.position, case.r);
+            let (e0, e1) = (sigma_t * (s_c + lr.lo), sigma_t * (s_c + lr.hi));
+            let local = exp_affine_integral(e0, e1, lr.lo, lr.hi);
+            let want = ISO * albedo * case.weight * kernel * local;
+            let rel = value_rel(e0.abs() + e1.abs(), 0.0)
+                + lr.len_err / lr.length()
+                + sigma_t * (2.0 * lr.pos_err + lr.len_err);
+            if iso && judge && factors_ok(&[local, lr.length()]) {
                 assert!(
                     value_close(c.value, want, rel),
                     "pb3d value {:?} differs from {want:?} (rel bound {rel:e})\n{case:?}",
