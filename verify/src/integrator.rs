@@ -22,7 +22,7 @@ use crate::photon::{
     self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, Stored, TraceSettings,
     TraceStats,
 };
-use crate::query::{PrimitiveIndex, Projection, TILE, tile_of};
+use crate::query::{PrimitiveIndex, Projection, TILE};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use crate::transport::{area_light_pdf, sample_light};
@@ -358,7 +358,6 @@ impl<'a> Pass<'a> {
             rng,
             &mut intervals,
             &self.counters,
-            None,
         )
     }
 
@@ -384,7 +383,7 @@ impl<'a> Pass<'a> {
         };
         let image = match (grids, scene.medium) {
             (true, Some(m)) => self.render_tiles(&m, camera_inside, stop)?,
-            _ => self.render_rows(camera_inside, grids, stop)?,
+            _ => self.render_rows(camera_inside, stop)?,
         };
         let mut stats = self.stats();
         stats.render_seconds = t1.elapsed().as_secs_f64();
@@ -392,13 +391,8 @@ impl<'a> Pass<'a> {
     }
 
     /// The image row by row, each pixel on its own (`pt`, a scene without a medium, or
-    /// a camera without a projection).
-    fn render_rows(
-        &self,
-        camera_inside: bool,
-        grids: bool,
-        stop: &AtomicBool,
-    ) -> Option<Vec<DVec3>> {
+    /// a camera without a projection): its primitives, if any, through the BVHs.
+    fn render_rows(&self, camera_inside: bool, stop: &AtomicBool) -> Option<Vec<DVec3>> {
         let (scene, settings) = (self.scene, &self.settings);
         let cam = scene.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
@@ -425,7 +419,6 @@ impl<'a> Pass<'a> {
                         &mut rng,
                         &mut intervals,
                         &self.counters,
-                        grids.then(|| tile_of(cam.width, x as u32, y as u32)),
                     ));
                 }
                 Some(row)
@@ -587,7 +580,6 @@ fn pixel(
     rng: &mut Rng,
     intervals: &mut Vec<(f64, f64)>,
     counters: &Counters,
-    tile: Option<u32>,
 ) -> DVec3 {
     let Some(m) = scene.medium else {
         return if settings.volume_only {
@@ -608,7 +600,6 @@ fn pixel(
             rng,
             intervals,
             counters,
-            tile,
         ),
         None => pixel_in(
             scene,
@@ -618,7 +609,6 @@ fn pixel(
             rng,
             intervals,
             counters,
-            tile,
         ),
     }
 }
@@ -629,7 +619,7 @@ fn kernel_medium<P: Phase>(m: &crate::scene::Medium, phase: P) -> KMedium<P> {
 }
 
 /// [`pixel`] in a medium with the phase function `P`; `args` are `pixel`'s `(prims, r,
-/// origin, dir, inside)`.
+/// origin, dir, inside)`. The ray's segments query the primitives through the BVHs.
 #[allow(clippy::too_many_arguments)]
 fn pixel_in<P: Phase + Send + Sync>(
     scene: &Scene,
@@ -639,7 +629,6 @@ fn pixel_in<P: Phase + Send + Sync>(
     rng: &mut Rng,
     intervals: &mut Vec<(f64, f64)>,
     counters: &Counters,
-    tile: Option<u32>,
 ) -> DVec3 {
     let mut batch = Batch::default();
     let ray = CameraRay::new(scene, medium, origin, dir, inside, intervals, &mut batch, 0);
@@ -654,7 +643,7 @@ fn pixel_in<P: Phase + Send + Sync>(
         std::slice::from_mut(rng),
         &mut out,
         counters,
-        tile,
+        None,
     );
     ray.finish(scene, settings, medium, &batch, &out, rng)
 }

@@ -135,11 +135,6 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
 /// for 2.5 times that again).
 pub const TILE: u32 = 4;
 
-/// The image tile of pixel `(x, y)` in an image `width` pixels wide.
-pub fn tile_of(width: u32, x: u32, y: u32) -> u32 {
-    (y / TILE) * width.div_ceil(TILE) + x / TILE
-}
-
 /// The central projection of a pinhole camera onto its image, in pixel coordinates.
 #[derive(Clone, Copy, Debug)]
 pub struct Projection {
