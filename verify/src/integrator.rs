@@ -880,33 +880,22 @@ fn volume_blockers(v: &Stored<photon_kernels::estimator::PhotonVolume>) -> Block
     }
 }
 
-/// The visibility closure of a plane or volume sample: an exact shadow ray (through the
-/// BVH, or against the only triangles that can block it), or none at all for a
-/// primitive whose bounds touch no geometry. Counts both.
+/// The visibility closure of a plane or volume sample ([`Blockers::visible`]: an exact
+/// shadow ray through the BVH or against the only triangles that can block it, or none
+/// at all for a primitive whose bounds touch no geometry), counting rays and skips.
 fn shadow_test<'a>(
     scene: &'a Scene,
     blockers: Blockers<'a>,
     rays: &'a mut u64,
     skipped: &'a mut u64,
 ) -> impl FnMut(DVec3, DVec3, f64) -> bool + 'a {
-    move |p, d, dist| match blockers {
-        Blockers::None => {
+    move |p, d, dist| {
+        if blockers.any() {
+            *rays += 1;
+        } else {
             *skipped += 1;
-            true
         }
-        // The BVH's own exact test, on the triangles it could report.
-        Blockers::Triangles(ids) => {
-            *rays += 1;
-            let ray = crate::scene::bvh::ShadowSegment::new(p, d, dist);
-            !ids.iter()
-                .any(|&t| ray.blocked_by(&scene.triangles[t as usize]))
-        }
-        Blockers::Scene => {
-            *rays += 1;
-            // Medium boundaries block too: a plane or volume point reached through the
-            // outside of a (convex) bounded medium carries no light of this estimator.
-            !scene.occluded_or_leaves(p, d, dist)
-        }
+        blockers.visible(scene, p, d, dist)
     }
 }
 

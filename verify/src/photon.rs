@@ -171,6 +171,23 @@ impl<'a> Blockers<'a> {
     pub fn any(&self) -> bool {
         !matches!(self, Blockers::None)
     }
+
+    /// Whether the shadow ray from `origin` along the unit `dir` for `dist` is
+    /// unblocked: no ray for [`Blockers::None`], the BVH's own exact test on the listed
+    /// triangles alone, or a ray through the BVH in which medium boundaries block too
+    /// (a plane or volume point reached through the outside of a convex bounded medium
+    /// carries no light of these estimators).
+    pub fn visible(&self, scene: &Scene, origin: DVec3, dir: DVec3, dist: f64) -> bool {
+        match *self {
+            Blockers::None => true,
+            Blockers::Triangles(ids) => {
+                let ray = crate::scene::bvh::ShadowSegment::new(origin, dir, dist);
+                !ids.iter()
+                    .any(|&t| ray.blocked_by(&scene.triangles[t as usize]))
+            }
+            Blockers::Scene => !scene.occluded_or_leaves(origin, dir, dist),
+        }
+    }
 }
 
 /// Longest triangle list kept per plane; a plane touching more triangles traces its

@@ -961,7 +961,6 @@ fn rays_meet_a_wall_just_ahead_of_their_origin() {
 fn plane_blocker_lists_agree_with_the_bvh() {
     use photon_verify::photon::{self, Blockers, TraceSettings};
     use photon_verify::sampling::Rng;
-    use photon_verify::scene::bvh;
     for name in ["cornell-fog", "blinds"] {
         let s = scene(name, 4);
         let trace = TraceSettings {
@@ -985,18 +984,13 @@ fn plane_blocker_lists_agree_with_the_bvh() {
                 let [alpha, beta] = rng.pair();
                 let (o, w, t) = (f.origin() + a * alpha, b / len_b, beta * len_b);
                 let bvh = s.occluded_or_leaves(o, w, t);
-                let list = match blockers {
-                    Blockers::None => {
-                        free += 1;
-                        false
-                    }
-                    Blockers::Triangles(ids) => {
-                        listed += 1;
-                        ids.iter()
-                            .any(|&k| bvh::blocks(&s.triangles[k as usize], o, w, t))
-                    }
-                    Blockers::Scene => bvh,
-                };
+                match blockers {
+                    Blockers::None => free += 1,
+                    Blockers::Triangles(_) => listed += 1,
+                    Blockers::Scene => {}
+                }
+                // The renderer's own visibility test.
+                let list = !blockers.visible(&s, o, w, t);
                 blocked += u64::from(bvh);
                 assert_eq!(
                     list, bvh,
