@@ -334,9 +334,10 @@ impl Affine {
 /// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
 /// them. 104 bytes, so a photon plane fits in 128. Queries refer to the point of the
 /// segment nearest `p`, clamped into the segment's range, so a plane much larger than
-/// the segment is measured from the part of it near the segment; a slab chord whose
-/// slab does not contain that point is referred to the plane crossing instead, so a
-/// slab far thinner than its distance from it keeps its length.
+/// the segment is measured from the part of it near the segment; a slab chord with a
+/// coordinate there far outside its range is referred to the middle of its narrowest
+/// constraint's crossing instead, so a slab or an edge far thinner than its distance
+/// from that point keeps its length.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -563,6 +564,7 @@ impl Parallelogram {
         // Referred to a point where a coordinate c is far outside its range (|c − m| ≫
         // w), the chord's ends (m ± w − c)/rate are rounded to the ulp of c / rate, a
         // relative error ε |c − m| / w of the length (all of it once w < ε |c|).
+        // The ranges of `slab_ranges`, centred: `|h| ≤ r`, `|α − ½|, |β − ½| ≤ ½`.
         let off_plane = crate::math::max_or_second((alpha.at0 - 0.5).abs(), (beta.at0 - 0.5).abs());
         let far = height.at0.abs() > SLAB_REREFERENCE * r || off_plane > 0.5 * SLAB_REREFERENCE;
         if far {
@@ -580,10 +582,8 @@ impl Parallelogram {
         s_ref: f64,
         [height, alpha, beta]: [Affine; 3],
     ) -> Option<SlabChord> {
-        let local = seg.clip(
-            s_ref,
-            [(height, -r, r), (alpha, 0.0, 1.0), (beta, 0.0, 1.0)],
-        )?;
+        let [(h0, h1), (a0, a1), (b0, b1)] = slab_ranges(r);
+        let local = seg.clip(s_ref, [(height, h0, h1), (alpha, a0, a1), (beta, b0, b1)])?;
         Some(SlabChord {
             chord: local.global,
             local,
@@ -609,9 +609,10 @@ impl Parallelogram {
         s_foot: f64,
         coords: [Affine; 3],
     ) -> Option<SlabChord> {
-        let centred = [(0.0, r), (0.5, 0.5), (0.5, 0.5)];
         let mut narrowest: Option<(f64, f64)> = None;
-        for (c, (m, w)) in coords.iter().zip(centred) {
+        for (c, (lo, hi)) in coords.iter().zip(slab_ranges(r)) {
+            // Exact for these ranges.
+            let (m, w) = (0.5 * (lo + hi), 0.5 * (hi - lo));
             let inv = 1.0 / c.rate;
             if !inv.is_finite() {
                 if !((c.at0 - m).abs() <= w) {
@@ -632,6 +633,13 @@ impl Parallelogram {
         });
         self.slab_chord_at(seg, r, s_ref, coords)
     }
+}
+
+/// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
+/// `α, β ∈ [0, 1]`.
+#[inline(always)]
+fn slab_ranges(r: f64) -> [(f64, f64); 3] {
+    [(-r, r), (0.0, 1.0), (0.0, 1.0)]
 }
 
 /// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with `1/det[a, b, d]`
