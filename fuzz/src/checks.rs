@@ -2015,6 +2015,17 @@ fn exp_affine_integral(e0: f64, e1: f64, s0: f64, s1: f64) -> f64 {
     }
 }
 
+/// The candidate ends `(s, error, source)` within error of the chosen end `end`: their
+/// largest error, and whether all of them come from the end's own source (constraint).
+fn contenders<T: PartialEq>(cands: &[(f64, f64, T)], end: &(f64, f64, T)) -> (f64, bool) {
+    let near: Vec<_> = cands
+        .iter()
+        .filter(|c| (c.0 - end.0).abs() <= c.1 + end.1)
+        .collect();
+    let err = near.iter().map(|c| c.1).fold(0.0, f64::max);
+    (err, near.iter().all(|c| c.2 == end.2))
+}
+
 /// The relative error bound of a value whose exponent is `sum of |terms|` and which
 /// carries `extra` relative error from its Jacobian: `K ε (1 + Σ|terms|) + extra`.
 fn value_rel(exponent_terms: f64, extra: f64) -> f64 {
@@ -2167,16 +2178,8 @@ pub fn local_chord_ref(seg: &SegCase, s_c: f64, cons: &[LocalConstraint]) -> Loc
     let partial = !(reach > (lo.0.abs() + lo.1).max(hi.0.abs() + hi.1));
     // The candidates within error of an end: their largest error, and whether the
     // end's constraint is the only one among them.
-    let contenders = |cands: &[(f64, f64, usize)], end: (f64, f64, usize)| {
-        let near: Vec<_> = cands
-            .iter()
-            .filter(|c| (c.0 - end.0).abs() <= c.1 + end.1)
-            .collect();
-        let err = near.iter().map(|c| c.1).fold(0.0, f64::max);
-        (err, near.iter().all(|c| c.2 == end.2))
-    };
-    let (e_lo, lo_alone) = contenders(&lower, lo);
-    let (e_hi, hi_alone) = contenders(&upper, hi);
+    let (e_lo, lo_alone) = contenders(&lower, &lo);
+    let (e_hi, hi_alone) = contenders(&upper, &hi);
     let len = (hi.0 - lo.0).max(0.0);
     let (len_err, resolution) = if lo.2 != NONE && lo.2 == hi.2 && lo_alone && hi_alone {
         let c = cons[lo.2];
@@ -2330,16 +2333,8 @@ pub fn ball_local_ref(seg: &SegCase, q: DVec3, r: f64) -> (f64, LocalRef) {
     } else {
         upper[0]
     };
-    let contenders = |cands: &[(f64, f64, bool)], end: (f64, f64, bool)| {
-        let near: Vec<_> = cands
-            .iter()
-            .filter(|c| (c.0 - end.0).abs() <= c.1 + end.1)
-            .collect();
-        let err = near.iter().map(|c| c.1).fold(0.0, f64::max);
-        (err, near.iter().all(|c| c.2 == end.2))
-    };
-    let (e_lo, lo_alone) = contenders(&lower, lo);
-    let (e_hi, hi_alone) = contenders(&upper, hi);
+    let (e_lo, lo_alone) = contenders(&lower, &lo);
+    let (e_hi, hi_alone) = contenders(&upper, &hi);
     let len_err = if lo.2 && hi.2 && lo_alone && hi_alone {
         2.0 * dh + k_eps * h
     } else {
