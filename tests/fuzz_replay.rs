@@ -1005,7 +1005,7 @@ fn local_chord_resolution_by_hand() {
     );
 }
 
-/// **Crate** (open; 3 of the 17 failing `qb1d` artifacts, `crash-2e0d0cab…`,
+/// **Crate** (fixed in 32906b3; 3 of the 17 failing `qb1d` artifacts, `crash-2e0d0cab…`,
 /// `crash-8515eb5f…`, `crash-b884b55e…`): `Parallelogram::slab_chord` refers the
 /// chord to the foot of the perpendicular from the corner (or to the plane crossing),
 /// and a chord limited by a **narrow edge** crossed away from that reference has its
@@ -1024,7 +1024,7 @@ fn local_chord_resolution_by_hand() {
 /// `s = 1/√2`, where `β = −0.5/t`. The bound: the value checks' `64 ε (1 + √2)`, the
 /// resolution of ends computed from `β` at a rounded point near the chord (`z` to
 /// `δ = ε (1 + √2)`, so `2 ε δ/t` relative, doubled), and `2t` for the `O(t)` terms.
-/// Observed: 1.3961387336123896e-17 for 1.3680122671372326e-17 at `t = 1e-15` (2.1 %),
+/// Observed before the fix: 1.3961387336123896e-17 for 1.3680122671372326e-17 at `t = 1e-15` (2.1 %),
 /// value 0 at `t = 1e-17` and `1e-20`, both samplings.
 #[test]
 fn qb1d_narrow_edge_crossed_away_from_reference() {
@@ -1071,7 +1071,7 @@ fn qb1d_narrow_edge_crossed_away_from_reference() {
     assert!(wrong.is_empty(), "qb1d:\n{}", wrong.join("\n"));
 }
 
-/// **Crate** (open; the one "qb1d refused the slab chord" artifact of the 17,
+/// **Crate** (fixed in 32906b3; the one "qb1d refused the slab chord" artifact of the 17,
 /// `crash-990444c1…`): `PhotonPlane::area_jacobian` forms `1/(area √(|dual_b|²
 /// |dual_a|²))`, and the product of the two squares overflows once
 /// `|a| |b| sin² < 7.5e-155`, although the Jacobian `sin` and every length are in
@@ -1085,7 +1085,7 @@ fn qb1d_narrow_edge_crossed_away_from_reference() {
 /// `σ_a = 0`, `Φ = 1`, `r = 1`, control variate, all visible, the value is
 /// `(1/4π) Φ/(2r · 1e-11) (e^{−1} − e^{−2})`. Bounds: 64 ε for the Jacobian's few
 /// products (`FUZZ_COORD_ULPS`, `a = x̂` so no cancellation), and the value checks'
-/// `64 ε (1 + 3)` plus that. Observed: Jacobian 0, `qb1d` `None`.
+/// `64 ε (1 + 3)` plus that. Observed before the fix: Jacobian 0, `qb1d` `None`.
 #[test]
 fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
     use photon_kernels::control_variate::ChordSampling;
@@ -1128,7 +1128,7 @@ fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
     );
 }
 
-/// **Crate** (open; every crash of the 10-minute `qb1d` run of this session, none
+/// **Crate** (fixed in 32906b3; every crash of the 10-minute `qb1d` run of this session, none
 /// among the 439 older artifacts, so introduced with the plane-crossing reference of
 /// c628867/0c4c1cd): a segment exactly parallel to the plane (`w·n̂ = 0` in f64) and
 /// beyond `1024 r` from it is referred to its "crossing" `s_foot − h/0 = ±∞`, clamped
@@ -1141,7 +1141,7 @@ fn photon_plane_area_jacobian_tiny_nearly_parallel_edge() {
 /// By hand: edges `x̂` and `1e21 (0, 1, 1)/√2`, corner at the origin, normal
 /// `(0, −1, 1)/√2`; the ray `(0.5, 1, 0) + s (0, 1, 1)/√2` runs parallel to the plane
 /// (along `b`) at `h = −1/√2` for every `s`, and `r = 1e-6`: the slab is never
-/// reached, so `slab_chord` and `qb1d` must be `None`. Observed: the chord
+/// reached, so `slab_chord` and `qb1d` must be `None`. Observed before the fix: the chord
 /// `[0, 1e20]` and a value of about `1/(8π r) = 4e4`.
 #[test]
 fn slab_chord_parallel_segment_far_end_reference() {
