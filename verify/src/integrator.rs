@@ -15,7 +15,7 @@ use photon_kernels::estimator::{Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d,
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
 use photon_kernels::phase::{Isotropic, Phase};
-use photon_kernels::transmittance::{sample_chord, sample_free_flight};
+use photon_kernels::transmittance::{sample_chord, sample_free_flight, transmittance};
 use rayon::prelude::*;
 
 use crate::photon::{
@@ -687,7 +687,8 @@ impl CameraRay {
                 batch.pixel.push(pixel);
                 batch.tr_before.push(tr);
             }
-            tr *= (-sigma_t * (s1 - s0)).exp();
+            tr *=
+                transmittance(sigma_t, s1 - s0).expect("a validated medium over a finite interval");
         }
         Self {
             origin,

@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 
 use glam::DVec3;
+use photon_kernels::transmittance::transmittance;
 
 use crate::sampling::{Rng, cosine_hemisphere, pick, triangle_point, uniform_cone};
 use crate::scene::{Light, Scene};
@@ -126,7 +127,7 @@ impl Scene {
             return if self.occluded(origin, dir, dist, ends) {
                 0.0
             } else {
-                (-sigma_t * dist).exp()
+                transmittance(sigma_t, dist).expect("a validated medium over a finite distance")
             };
         }
         let mut intervals = Vec::new();
@@ -143,7 +144,7 @@ impl Scene {
             return 0.0;
         }
         let length: f64 = intervals.iter().map(|(a, b)| b - a).sum();
-        (-sigma_t * length).exp()
+        transmittance(sigma_t, length).expect("a validated medium over finite intervals")
     }
 }
 
