@@ -22,7 +22,7 @@ use crate::photon::{
     self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, Stored, TraceSettings,
     TraceStats,
 };
-use crate::query::{PrimitiveIndex, Projection, TILE};
+use crate::query::{PrimitiveIndex, Projection, TILE, TILE_PIXELS, pixel_bit};
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use crate::transport::{area_light_pdf, sample_light};
@@ -471,6 +471,9 @@ impl<'a> Pass<'a> {
                 let mut rngs = Vec::with_capacity(tile * tile);
                 let mut rays = Vec::with_capacity(tile * tile);
                 let mut index = Vec::with_capacity(tile * tile);
+                // The segments of each pixel of the tile, by its bit (none for pixels
+                // beyond the image).
+                let mut pixels = [(0u32, 0u32); TILE_PIXELS];
                 for y in ty * tile..((ty + 1) * tile).min(h) {
                     for x in tx * tile..((tx + 1) * tile).min(w) {
                         let mut rng = self.pixel_rng(x, y);
@@ -486,6 +489,7 @@ impl<'a> Pass<'a> {
                             &mut batch,
                             rngs.len(),
                         );
+                        pixels[pixel_bit(x, y)] = (ray.segs.start as u32, ray.segs.end as u32);
                         rngs.push(rng);
                         rays.push(ray);
                         index.push(y * w + x);
@@ -502,7 +506,7 @@ impl<'a> Pass<'a> {
                     &mut rngs,
                     &mut out,
                     &self.counters,
-                    Some(t as u32),
+                    Some((t as u32, &pixels)),
                 );
                 let pixels = rays
                     .iter()
@@ -755,7 +759,7 @@ fn volume<P: Phase + Send + Sync>(
     rngs: &mut [Rng],
     out: &mut [DVec3],
     counters: &Counters,
-    tile: Option<u32>,
+    tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
 ) {
     let segs = &batch.segs[..];
     counters

@@ -57,25 +57,32 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     }
 
     /// Calls `f(i, prim, k)` for every primitive `i` that segment `k` of `segs` may meet
-    /// (a superset: the kernel decides). With `tile` and the grid of
+    /// (a superset: the kernel decides). With `tile = Some((t, pixels))` and the grid of
     /// [`prepare_camera_grid`](Self::prepare_camera_grid), `segs` are segments of camera
-    /// rays through that image tile and the candidates are the tile's, primitive by
-    /// primitive in ascending index order, each against every segment in turn, so a
-    /// primitive is read from memory once per batch; otherwise segment by segment, the
-    /// primitives whose box the segment may cross, as
+    /// rays through image tile `t`, `pixels[b]` the range of those through the tile's
+    /// pixel of bit `b` (see [`pixel_bit`]); the candidates are the tile's, primitive
+    /// by primitive in ascending index order, each against the segments of the pixels
+    /// its footprint meets, so a primitive is read from memory once per batch.
+    /// Otherwise segment by segment, the primitives whose box the segment may cross, as
     /// [`for_each_on_ray`](Self::for_each_on_ray).
     pub fn for_each_candidate_batch(
         &self,
-        tile: Option<u32>,
+        tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
         segs: &[photon_kernels::geometry::Segment],
         mut f: impl FnMut(u32, &T, usize),
     ) {
         match (tile, self.grid.get()) {
-            (Some(t), Some(grid)) => {
-                for &i in grid.tile(t) {
+            (Some((t, pixels)), Some(grid)) => {
+                let (ids, masks) = grid.tile(t);
+                for (&i, &mask) in ids.iter().zip(masks) {
                     let prim = &self.items[i as usize];
-                    for k in 0..segs.len() {
-                        f(i, prim, k);
+                    let mut m = mask;
+                    while m != 0 {
+                        let (first, end) = pixels[m.trailing_zeros() as usize];
+                        m &= m - 1;
+                        for k in first..end {
+                            f(i, prim, k as usize);
+                        }
                     }
                 }
             }
@@ -130,10 +137,19 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     }
 }
 
-/// Tiles of the image, `TILE × TILE` pixels each, for camera-ray queries (4: on
-/// cornell-fog 256², 14% fewer candidates than 8 for twice the memory; 2 gains 8% more
-/// for 2.5 times that again).
-pub const TILE: u32 = 4;
+/// Tiles of the image, `TILE × TILE` pixels each, for camera-ray queries: a tile lists
+/// the primitives whose footprint meets it, each with the mask of its pixels that the
+/// footprint meets, one bit per pixel.
+pub const TILE: u32 = 8;
+
+/// Pixels per tile, the bits of a tile mask.
+pub const TILE_PIXELS: usize = (TILE * TILE) as usize;
+
+/// The bit of pixel `(x, y)` in its tile's masks, row-major within the tile.
+pub fn pixel_bit(x: usize, y: usize) -> usize {
+    let t = TILE as usize;
+    (y % t) * t + x % t
+}
 
 /// The central projection of a pinhole camera onto its image, in pixel coordinates.
 #[derive(Clone, Copy, Debug)]
@@ -184,6 +200,8 @@ impl Projection {
 struct TileGrid {
     offsets: Vec<u32>,
     entries: Vec<u32>,
+    /// For each entry, the pixels of its tile that the primitive's footprint meets.
+    masks: Vec<u64>,
 }
 
 /// Where a convex support seen from the camera can appear on the image.
@@ -314,37 +332,42 @@ pub(crate) fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64,
 
 impl TileGrid {
     fn build(proj: &Projection, hulls: impl Iterator<Item = (Vec<DVec3>, f64)>) -> Self {
-        let tile = f64::from(TILE);
-        let tiles_x = (proj.width as u32).div_ceil(TILE);
-        let tiles_y = (proj.height as u32).div_ceil(TILE);
-        let n_tiles = (tiles_x * tiles_y) as usize;
-        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        let t = TILE as usize;
+        let (width, height) = (proj.width as usize, proj.height as usize);
+        let (tiles_x, tiles_y) = (width.div_ceil(t), height.div_ceil(t));
+        let n_tiles = tiles_x * tiles_y;
+        let mut pairs: Vec<(u32, u32, u64)> = Vec::new();
+        // The masks of one footprint, over the tiles of its bounding box.
+        let mut local: Vec<u64> = Vec::new();
         for (i, (points, near)) in hulls.enumerate() {
             let i = i as u32;
             match footprint(proj, &points, near) {
                 Footprint::None => {}
-                Footprint::All => pairs.extend((0..n_tiles as u32).map(|t| (t, i))),
+                Footprint::All => pairs.extend((0..n_tiles as u32).map(|t| (t, i, u64::MAX))),
                 Footprint::Polygon(poly) => {
-                    let (mut lo, mut hi) = (
-                        (f64::INFINITY, f64::INFINITY),
-                        (f64::NEG_INFINITY, f64::NEG_INFINITY),
-                    );
-                    for &(x, y) in &poly {
-                        lo = (lo.0.min(x), lo.1.min(y));
-                        hi = (hi.0.max(x), hi.1.max(y));
-                    }
-                    let m = PIXEL_MARGIN;
-                    let range = |lo: f64, hi: f64, n: u32| {
-                        let a = ((lo - m) / tile).floor().max(0.0) as i64;
-                        let b = ((hi + m) / tile).floor().min(f64::from(n) - 1.0) as i64;
-                        a..=b
+                    let spans = pixel_spans(&poly, width, height);
+                    let Some(&(y_first, _, _)) = spans.first() else {
+                        continue;
                     };
-                    for ty in range(lo.1, hi.1, tiles_y) {
-                        for tx in range(lo.0, hi.0, tiles_x) {
-                            let (x0, y0) = (tx as f64 * tile, ty as f64 * tile);
-                            if polygon_meets_rect(&poly, x0, x0 + tile, y0, y0 + tile) {
-                                pairs.push((ty as u32 * tiles_x + tx as u32, i));
-                            }
+                    let (ty0, ty1) = (y_first / t, spans[spans.len() - 1].0 / t);
+                    let tx0 = spans.iter().map(|s| s.1).min().unwrap_or(0) / t;
+                    let tx1 = spans.iter().map(|s| s.2).max().unwrap_or(0) / t;
+                    let row_len = tx1 - tx0 + 1;
+                    local.clear();
+                    local.resize(row_len * (ty1 - ty0 + 1), 0);
+                    for (y, x_lo, x_hi) in spans {
+                        let (ty, row) = (y / t, y % t);
+                        for tx in x_lo / t..=x_hi / t {
+                            let lo = x_lo.max(tx * t) - tx * t;
+                            let hi = x_hi.min(tx * t + t - 1) - tx * t;
+                            let bits = (u64::MAX >> (63 - (hi - lo))) << (row * t + lo);
+                            local[(ty - ty0) * row_len + (tx - tx0)] |= bits;
+                        }
+                    }
+                    for (j, &mask) in local.iter().enumerate() {
+                        if mask != 0 {
+                            let (ty, tx) = (ty0 + j / row_len, tx0 + j % row_len);
+                            pairs.push(((ty * tiles_x + tx) as u32, i, mask));
                         }
                     }
                 }
@@ -352,7 +375,7 @@ impl TileGrid {
         }
         // Counting sort by tile, stable: indices stay ascending within a tile.
         let mut offsets = vec![0u32; n_tiles + 1];
-        for &(t, _) in &pairs {
+        for &(t, _, _) in &pairs {
             offsets[t as usize + 1] += 1;
         }
         for t in 0..n_tiles {
@@ -360,15 +383,173 @@ impl TileGrid {
         }
         let mut next = offsets.clone();
         let mut entries = vec![0u32; pairs.len()];
-        for &(t, i) in &pairs {
-            entries[next[t as usize] as usize] = i;
+        let mut masks = vec![0u64; pairs.len()];
+        for &(t, i, mask) in &pairs {
+            let slot = next[t as usize] as usize;
+            entries[slot] = i;
+            masks[slot] = mask;
             next[t as usize] += 1;
         }
-        Self { offsets, entries }
+        Self {
+            offsets,
+            entries,
+            masks,
+        }
     }
 
-    fn tile(&self, t: u32) -> &[u32] {
+    fn tile(&self, t: u32) -> (&[u32], &[u64]) {
         let t = t as usize;
-        &self.entries[self.offsets[t] as usize..self.offsets[t + 1] as usize]
+        let range = self.offsets[t] as usize..self.offsets[t + 1] as usize;
+        (&self.entries[range.clone()], &self.masks[range])
+    }
+}
+
+/// The pixels whose square `[x, x + 1] × [y, y + 1]` the convex polygon (vertices in
+/// cyclic order) may meet, conservative by `PIXEL_MARGIN`, as row spans `(y, x_lo,
+/// x_hi)` inside the `width × height` image, rows ascending.
+///
+/// A convex polygon meets the row's strip in a convex set, whose `x` range is that of
+/// its vertices: the polygon's vertices inside the strip and its edges' crossings of
+/// the strip's two sides. A pixel square of the row meets the polygon exactly when its
+/// `x` range meets that one.
+pub(crate) fn pixel_spans(
+    poly: &[(f64, f64)],
+    width: usize,
+    height: usize,
+) -> Vec<(usize, usize, usize)> {
+    let m = PIXEL_MARGIN;
+    let mut spans = Vec::new();
+    if poly.is_empty() || width == 0 || height == 0 {
+        return spans;
+    }
+    let (y_min, y_max) = poly
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let last_row = (height - 1) as f64;
+    let (first, last) = (
+        (y_min - m).floor().max(0.0),
+        (y_max + m).floor().min(last_row),
+    );
+    if !(first <= last) {
+        return spans;
+    }
+    for y in first as usize..=last as usize {
+        let (y0, y1) = (y as f64 - m, y as f64 + 1.0 + m);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (k, &a) in poly.iter().enumerate() {
+            let b = poly[(k + 1) % poly.len()];
+            if y0 <= a.1 && a.1 <= y1 {
+                (lo, hi) = (lo.min(a.0), hi.max(a.0));
+            }
+            for side in [y0, y1] {
+                if (a.1 - side) * (b.1 - side) < 0.0 {
+                    let x = a.0 + (side - a.1) * (b.0 - a.0) / (b.1 - a.1);
+                    (lo, hi) = (lo.min(x), hi.max(x));
+                }
+            }
+        }
+        let last_col = (width - 1) as f64;
+        let (x_lo, x_hi) = ((lo - m).floor().max(0.0), (hi + m).floor().min(last_col));
+        if x_lo <= x_hi {
+            spans.push((y, x_lo as usize, x_hi as usize));
+        }
+    }
+    spans
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{TILE, convex_hull, pixel_bit, pixel_spans, polygon_meets_rect};
+    use crate::sampling::Rng;
+
+    /// The spans hold every pixel whose square meets the polygon, as judged by a
+    /// separating-axis test (`polygon_meets_rect`, an independent route), and only
+    /// those up to the margin: every pixel of a span meets the polygon grown by 1e-3.
+    #[test]
+    fn pixel_spans_are_the_pixels_the_polygon_meets() {
+        let mut rng = Rng::new(7, 0, 0);
+        let (w, h) = (40usize, 30usize);
+        for case in 0..300 {
+            // Hulls of 1 to 8 points, some reaching beyond the image, some thin.
+            let n = 1 + case % 8;
+            let (cx, cy) = (rng.uniform() * 50.0 - 5.0, rng.uniform() * 40.0 - 5.0);
+            let (sx, sy) = (
+                rng.uniform() * 20.0,
+                rng.uniform() * if case % 3 == 0 { 0.3 } else { 15.0 },
+            );
+            let points: Vec<(f64, f64)> = (0..n)
+                .map(|_| {
+                    (
+                        cx + sx * (rng.uniform() - 0.5),
+                        cy + sy * (rng.uniform() - 0.5),
+                    )
+                })
+                .collect();
+            let poly = convex_hull(points);
+            let spans = pixel_spans(&poly, w, h);
+            let listed = |x: usize, y: usize| {
+                spans
+                    .iter()
+                    .any(|&(sy, lo, hi)| sy == y && lo <= x && x <= hi)
+            };
+            for y in 0..h {
+                for x in 0..w {
+                    let (x0, y0) = (x as f64, y as f64);
+                    let meets = poly.len() >= 3
+                        && polygon_meets_rect(&poly, x0, x0 + 1.0, y0, y0 + 1.0)
+                        && poly.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) <= x0 + 1.0
+                        && poly.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max) >= x0
+                        && poly.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) <= y0 + 1.0
+                        && poly.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max) >= y0;
+                    if meets {
+                        assert!(
+                            listed(x, y),
+                            "case {case}: pixel ({x}, {y}) meets {poly:?}, not in {spans:?}"
+                        );
+                    }
+                    let e = 1e-3;
+                    let near = poly.len() < 3
+                        || polygon_meets_rect(&poly, x0 - e, x0 + 1.0 + e, y0 - e, y0 + 1.0 + e);
+                    if listed(x, y) {
+                        assert!(
+                            near,
+                            "case {case}: pixel ({x}, {y}) listed, far from {poly:?}"
+                        );
+                    }
+                }
+            }
+            // Points of the polygon fall in listed pixels.
+            for _ in 0..20 {
+                let mut weights: Vec<f64> = poly.iter().map(|_| rng.uniform()).collect();
+                let sum: f64 = weights.iter().sum();
+                weights.iter_mut().for_each(|v| *v /= sum);
+                let (px, py) = poly
+                    .iter()
+                    .zip(&weights)
+                    .fold((0.0, 0.0), |(ax, ay), (p, v)| (ax + v * p.0, ay + v * p.1));
+                if (0.0..w as f64).contains(&px) && (0.0..h as f64).contains(&py) {
+                    assert!(
+                        listed(px as usize, py as usize),
+                        "case {case}: ({px}, {py}) in {poly:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pixel_bits_cover_a_tile_once() {
+        let t = TILE as usize;
+        let mut seen = 0u64;
+        for y in 0..t {
+            for x in 0..t {
+                let bit = 1u64 << pixel_bit(x + 3 * t, y + 5 * t);
+                assert_eq!(seen & bit, 0);
+                seen |= bit;
+            }
+        }
+        assert_eq!(seen, u64::MAX);
     }
 }
