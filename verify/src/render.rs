@@ -97,6 +97,13 @@ pub struct Summary {
     pub photon_paths_per_second: f64,
     /// Camera-segment queries per second of rendering.
     pub segment_queries_per_second: f64,
+    /// CPU seconds of the process during the render (user and system, all threads),
+    /// if known.
+    pub cpu_seconds: Option<f64>,
+    /// The host's speed before and after the render: nanoseconds per `libm::exp` call
+    /// ([`exp_ns`]), the kernel benches' baseline. On a shared machine it varies with
+    /// load by a factor of two or more; CPU seconds of two runs compare in units of it.
+    pub exp_ns: [f64; 2],
 }
 
 /// The running state of a render after a pass, shown to an observer.
@@ -161,6 +168,8 @@ pub fn render_observed(
     let mut sum_sq = vec![DVec3::ZERO; n];
     let mut totals = PassStats::default();
     let mut passes = 0u64;
+    let exp_before = exp_ns();
+    let cpu_before = cpu_seconds();
     let start = Instant::now();
     let bar = progress(options);
     let mut last_radius = settings.radius;
@@ -261,6 +270,8 @@ pub fn render_observed(
         } else {
             0.0
         },
+        cpu_seconds: cpu_seconds().zip(cpu_before).map(|(now, then)| now - then),
+        exp_ns: [exp_before, exp_ns()],
     };
     Ok(Rendered {
         image: Image {
@@ -327,6 +338,36 @@ fn progress(options: &RenderOptions) -> indicatif::ProgressBar {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
+}
+
+/// CPU seconds of this process so far, user and system, from `/proc/self/stat` (fields
+/// 14 and 15, in clock ticks of 1/100 s, Linux's `USER_HZ` on every architecture).
+pub fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is parenthesised and may hold spaces: count from the
+    // last ')'.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace().skip(11);
+    let user: u64 = fields.next()?.parse().ok()?;
+    let system: u64 = fields.next()?.parse().ok()?;
+    Some((user + system) as f64 / 100.0)
+}
+
+/// Nanoseconds per `libm::exp` call on this machine now: the fastest of 100 passes over
+/// 1024 arguments in `[−4, 0)` (as the kernel benches' baseline), about 1 ms in all.
+pub fn exp_ns() -> f64 {
+    let args: Vec<f64> = (0..1024)
+        .map(|i| -4.0 * (i as f64 + 0.5) / 1024.0)
+        .collect();
+    let mut best = f64::INFINITY;
+    for _ in 0..100 {
+        let start = Instant::now();
+        for &x in &args {
+            std::hint::black_box(libm::exp(std::hint::black_box(x)));
+        }
+        best = best.min(start.elapsed().as_secs_f64() * 1e9 / args.len() as f64);
+    }
+    best
 }
 
 /// Peak resident set size from `/proc/self/status` (`VmHWM`), in bytes.
