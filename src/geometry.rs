@@ -409,13 +409,15 @@ impl Parallelogram {
     ///
     /// `None` for non-finite input or when `|a × b| ≤ DEGENERACY_THRESHOLD · |a| |b|`
     /// (edges parallel to within 1e-12 rad, or an edge of zero length). Edges parallel
-    /// to 1e-9 rad are accepted, with the normal correct to about 1e-7.
+    /// to 1e-9 rad are accepted, with the normal correct to a few ulp: the cross product
+    /// of nearly parallel edges is formed from error-free products ([`cross_product`]),
+    /// not plainly (which errs by `ε / sin θ`, 1e-7 at 1e-9 rad).
     #[must_use]
     pub fn new(origin: DVec3, edge_a: DVec3, edge_b: DVec3) -> Option<Self> {
         if !(origin.is_finite() && edge_a.is_finite() && edge_b.is_finite()) {
             return None;
         }
-        let cross = edge_a.cross(edge_b);
+        let cross = cross_product(edge_a, edge_b);
         let area = cross.length();
         let scale = edge_a.length() * edge_b.length();
         if !(area > DEGENERACY_THRESHOLD * scale && area.is_finite() && scale.is_finite()) {
@@ -690,8 +692,7 @@ impl Parallelepiped {
         if !(origin.is_finite() && a.is_finite() && b.is_finite() && d.is_finite()) {
             return None;
         }
-        let bd = b.cross(d);
-        let det = a.dot(bd);
+        let det = a.dot(face_normals([a, b, d])[0]);
         let scale = a.length() * b.length() * d.length();
         if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
             return None;
@@ -707,12 +708,7 @@ impl Parallelepiped {
     /// The dual frame `(b × d, d × a, a × b) / det[a, b, d]`: `α = (x − p)·dual[0]`, ….
     #[inline]
     fn duals(&self) -> [DVec3; 3] {
-        let [a, b, d] = self.edges;
-        [
-            b.cross(d) * self.inv_det,
-            d.cross(a) * self.inv_det,
-            a.cross(b) * self.inv_det,
-        ]
+        face_normals(self.edges).map(|n| n * self.inv_det)
     }
 
     /// The corner `p`.
@@ -788,11 +784,10 @@ impl Parallelepiped {
     #[inline]
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
-        let [a, b, d] = self.edges;
         // The offset from the corner p at the segment point nearest it (clamped into the
         // segment: a box much larger than the segment is resolved where the segment is).
         let (s_ref, h) = seg.local_frame_clamped(self.origin);
-        let normals = [b.cross(d), d.cross(a), a.cross(b)];
+        let normals = face_normals(self.edges);
         let rates = normals.map(|n| seg.dir.dot(n));
         // Anchor at the face crossing only where it lies on the segment: a crossing far
         // outside it (a box 1e25 long beside a short segment) would put the reference
@@ -917,6 +912,47 @@ impl Parallelepiped {
             )
         })
     }
+}
+
+/// The face normals `b × d, d × a, a × b` of the edges `[a, b, d]`, each to a few ulp
+/// of its own length.
+///
+/// A cross product of two nearly (anti)parallel edges cancels: formed plainly it errs
+/// by about `ε |e_j| |e_k|`, which relative to `|e_j × e_k|` is `ε / sin θ`, and a face
+/// crossing computed from it moves by as much (`Parallelepiped::chord` read a
+/// coordinate 3e-6 off for an allowed 1e-7 with edges 3.8e-6 rad from antiparallel, a
+/// fuzz finding). So each is formed by [`cross_product`].
+#[inline(always)]
+fn face_normals([a, b, d]: [DVec3; 3]) -> [DVec3; 3] {
+    [(b, d), (d, a), (a, b)].map(|(u, v)| cross_product(u, v))
+}
+
+/// `u × v` to a few ulp of its own length: plainly, or where it cancels (its max-norm
+/// below 1/64 of the product of the factors', an angle below about 1.5°) from
+/// error-free products.
+#[inline(always)]
+fn cross_product(u: DVec3, v: DVec3) -> DVec3 {
+    let n = u.cross(v);
+    if n.abs().max_element() * 64.0 >= u.abs().max_element() * v.abs().max_element() {
+        n
+    } else {
+        cross_cancelled(u, v, n)
+    }
+}
+
+/// `u × v` by [`difference_of_products`](crate::math::difference_of_products) per component, for a cross product
+/// that cancels; the plain one `n` where that is not finite (components beyond
+/// `2^995`).
+#[cold]
+#[inline(never)]
+fn cross_cancelled(u: DVec3, v: DVec3, n: DVec3) -> DVec3 {
+    use crate::math::difference_of_products as dop;
+    let accurate = DVec3::new(
+        dop(u.y, v.z, u.z, v.y),
+        dop(u.z, v.x, u.x, v.z),
+        dop(u.x, v.y, u.y, v.x),
+    );
+    if accurate.is_finite() { accurate } else { n }
 }
 
 /// The chord of `seg` through the ball of radius `r` around `centre`.
@@ -1138,6 +1174,25 @@ pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cancelling cross product to the last bit. Derived by hand: with
+    /// `x = y' = 1 + 2⁻³⁰`, `y = 1`, `x' = 1 + 2⁻²⁹ + 2⁻⁵²` (all exact in f64), the z
+    /// component `x y' − y x' = (1 + 2⁻²⁹ + 2⁻⁶⁰) − (1 + 2⁻²⁹ + 2⁻⁵²) = 2⁻⁶⁰ − 2⁻⁵²`,
+    /// exact in f64; the plain product rounds `x y'` to `1 + 2⁻²⁹` and is 2⁻⁸ off.
+    #[test]
+    fn cross_product_of_nearly_parallel_edges_is_exact_here() {
+        let x = 1.0 + 2f64.powi(-30);
+        let u = DVec3::new(x, 1.0, 0.0);
+        let v = DVec3::new(1.0 + 2f64.powi(-29) + 2f64.powi(-52), x, 0.0);
+        let want = 2f64.powi(-60) - 2f64.powi(-52);
+        assert_eq!(cross_product(u, v), DVec3::new(0.0, 0.0, want));
+        assert_ne!(u.cross(v).z, want, "the plain product should cancel here");
+        // Swapped factors: the opposite normal, as exactly.
+        assert_eq!(cross_product(v, u), DVec3::new(0.0, 0.0, -want));
+        // Well-separated edges take the plain product.
+        let (a, b) = (DVec3::new(1.0, 2.0, 3.0), DVec3::new(-2.0, 0.5, 1.0));
+        assert_eq!(cross_product(a, b), a.cross(b));
+    }
 
     #[test]
     fn basis_is_orthonormal() {

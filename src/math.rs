@@ -270,6 +270,35 @@ pub fn sinh_ratio_half(tau: f64) -> f64 {
     lo + w4 * hi
 }
 
+/// `a b` exactly, as `hi + lo` (Dekker 1971, by splitting each factor in halves of 26
+/// bits: the x86-64 baseline has no FMA). Exact for factors below `2^995` whose product
+/// neither overflows nor underflows; non-finite parts beyond that.
+#[inline]
+pub(crate) fn two_product(a: f64, b: f64) -> (f64, f64) {
+    let split = |x: f64| {
+        let c = 134_217_729.0 * x;
+        let hi = c - (c - x);
+        (hi, x - hi)
+    };
+    let p = a * b;
+    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// `a b − c d` to about an ulp of the result however much the two products cancel:
+/// both products error-free ([`two_product`]), their leading difference with its
+/// rounding recovered (TwoSum), then the small parts added. Non-finite where
+/// [`two_product`] is.
+#[inline]
+pub(crate) fn difference_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let (p, e) = two_product(a, b);
+    let (q, f) = two_product(c, d);
+    let s = p - q;
+    let back = s - p;
+    let t = (p - (s - back)) + (-q - back);
+    s + (t + (e - f))
+}
+
 /// Whether `u` is a valid uniform number, in `[0, 1)`.
 #[inline]
 pub fn is_unit_interval(u: f64) -> bool {
@@ -329,18 +358,6 @@ mod tests {
             worst.1,
             worst.0
         );
-    }
-
-    /// `(a·b)` exactly as `hi + lo`, by Dekker's splitting (no FMA on the baseline).
-    fn two_product(a: f64, b: f64) -> (f64, f64) {
-        let split = |x: f64| {
-            let c = 134_217_729.0 * x;
-            let hi = c - (c - x);
-            (hi, x - hi)
-        };
-        let p = a * b;
-        let ((ah, al), (bh, bl)) = (split(a), split(b));
-        (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
     }
 
     /// The table by a separate route: `T_j² = T_{2j}` for `j < 32` and `2 T_{2j−64}`

@@ -1272,27 +1272,21 @@ fn pb3d_grazing_ball_chord_within_conditioning() {
     );
 }
 
-/// **Crate** (open; 2 crashes of the 420-second `parallelepiped_chord` run on 32906b3,
-/// `crash-ce8abec7…` and `crash-4e9712bf…`): `Parallelepiped::chord` anchors the
-/// coordinates at the computed crossing `σ_i = −q·n_i / (w·n_i)` of the chosen pair
-/// and reads the other two there by the face formula `∓(q × w)·e_k / (w·n_i)`, which
-/// gives them at the **exact** crossing. When `n_i = e_j × e_k` is the cross product
-/// of two nearly (anti)parallel edges, its rounding (`ε |e_j| |e_k|`, here 6e4 times
-/// `ε |n_i|`) moves `σ_i` by up to `ε |q| |e_j| |e_k| / |w·n_i|` while the face values do
-/// not move, so a coordinate with rate `r_j` is off by `r_j δσ_i` along the whole chord.
+/// **Crate** (fixed; 2 crashes of the 420-second `parallelepiped_chord` run on 32906b3,
+/// `crash-ce8abec7…` and `crash-4e9712bf…`): `Parallelepiped::chord` anchored the
+/// coordinates at the crossing `σ_i = −q·n_i / (w·n_i)` of the chosen pair and read the
+/// other two there by the face formula `∓(q × w)·e_k / (w·n_i)`, which gives them at
+/// the **exact** crossing. With `n_i = e_j × e_k` the plain cross product of two nearly
+/// (anti)parallel edges, its rounding (`ε |e_j| |e_k|`, here 2.6e5 times `ε |n_i|`) moved
+/// `σ_i` by up to `ε |q| |e_j| |e_k| / |w·n_i|` while the face values did not move.
 /// Here `b ≈ −d` (sine 3.8e-6), `a` 2e-14 long, normalised determinant 1.33e-7: the
-/// α pair is chosen (`w·n_a/det = 8.2e14`), `σ_i` is 9.8e-13 off the exact crossing
-/// (exact `s = −2.30e-14`, computed 9.57e-13), and β, with rate 3.1e6, is off 3.0e-6.
-///
-/// Expected: β at `s = 9.583177325159686e-13` by Cramer's rule at 100 digits (mpmath)
-/// on the exact f64 inputs, 0.96861570587478; the fuzz check's f64 Cramer's rule gives
-/// 0.9686157059281 (5e-11 off). Tolerance: β's conditioning
-/// `K ε |o − p| / (|b| D)` = 1.0e-7 (`D` the normalised determinant, mpmath). Observed:
-/// 0.9686126709154382. (The other file: edges `a ≈ 274 b`, `d` 1.3e-32 long; α off
-/// 3.4e-6 for a bound of 1.2e-6.) Both fail identically on bfccb14 (before 32906b3): not
-/// from that change. Regression file: none, so `cargo test` stays green.
+/// α pair is chosen, and `σ_i` came out 9.8e-13 late — so late that the old chord
+/// (around s = 9.6e-13) was spurious: exactly, the segment's α-slab crossing is
+/// `s ∈ [−2.297e-14, −2.175e-14]`, before `s_min = 2.08e-14`, and the chord is empty.
+/// Fixed by forming a cancelling cross product from error-free products
+/// (`face_normals`). Expected values: exact rational arithmetic (Python `fractions`)
+/// on the f64 inputs, each coordinate `(x − p)·n_m / det` with `n_m`, `det` exact.
 #[test]
-#[ignore = "crate bug, open: Parallelepiped::chord places face-formula coordinates at a crossing σ_i rounded by its normal's cancellation"]
 fn parallelepiped_chord_crossing_from_cancelled_normal() {
     use photon_kernels::geometry::Parallelepiped;
     let p = DVec3::new(0.0, 0.9997100830078125, 0.9999847412109375);
@@ -1309,14 +1303,23 @@ fn parallelepiped_chord_crossing_from_cancelled_normal() {
     let d = DVec3::new(-0.2106160638285855, 0.9355242682875081, 0.1365493439291475);
     let o = DVec3::new(0.20400828859701997, 0.09355035028243736, 0.8677194360027838);
     let w = DVec3::new(0.0, -0.7071067811865475, 0.7071067811865475);
-    let seg = Segment::new(o, w, 2.0818e-14, 0.07344055175783332).unwrap();
     let vol = Parallelepiped::new(p, a, b, d).expect("normalised determinant 1.33e-7");
-    let bc = vol
-        .chord(&seg)
-        .expect("the segment starts inside the box's band");
-    let s = 9.583177325159686e-13;
-    let want = 0.96861570587478; // mpmath, Cramer's rule at 100 digits
-    let d_norm = 1.332e-7; // mpmath, |det| / (|a| |b| |d|)
+    // The fuzz input: the exact chord is empty.
+    let seg = Segment::new(o, w, 2.0818e-14, 0.07344055175783332).unwrap();
+    let got = vol.chord(&seg);
+    assert!(
+        got.is_none(),
+        "exactly no chord (α-slab at s < −2.17e-14), got {got:?}"
+    );
+    // The same line from 1e-13 further back (o − 1e-13 w, rounded): now it crosses the
+    // box near its edge, exactly for s ∈ [7.822739e-14, 7.826652e-14]. β along it,
+    // at s = 7.824695797926414e-14: 0.9686126709590445 exactly; the old σ_i moved
+    // every coordinate line by its rate (β: 3.1e6) times the error of σ_i.
+    let seg = Segment::new(o - w * 1e-13, w, 0.0, 0.07344055175783332).unwrap();
+    let bc = vol.chord(&seg).expect("exactly a chord of 3.9e-17");
+    let s = 7.824695797926414e-14;
+    let want = 0.9686126709590445;
+    let d_norm = 1.332e-7; // |det| / (|a| |b| |d|), exactly as above
     let tol = checks::tolerance::FUZZ_COORD_ULPS * checks::tolerance::EPS * (o - p).length()
         / (b.length() * d_norm);
     let got = bc.coords[1].at(s);
