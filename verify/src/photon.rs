@@ -719,7 +719,8 @@ fn emit_volume(
 }
 
 /// The triangles that can block a shadow ray of the plane: its rays run inside the
-/// parallelogram, so only a triangle that comes within a margin of it can. Triangles
+/// parallelogram, so only a triangle that comes within a margin of it, and whose plane
+/// separates two of its corners by more than the margin, can. Triangles
 /// whose box touches the plane's box `[lo, hi]` are tested: the part of the triangle
 /// within `m` of the plane (clipped at heights `±m`), in plane coordinates, against the
 /// unit square widened by `m`. The margin `m` (1e-9 of the coordinates) and the polygon
@@ -737,6 +738,8 @@ fn plane_blockers(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> T
         len: 0,
         ids: [0; MAX_BLOCKERS],
     };
+    let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
+    let corners = [p, p + a, p + b, p + a + b];
     let may_block = |i: u32| {
         if !bounded && scene.is_boundary(i) {
             return false;
@@ -745,6 +748,14 @@ fn plane_blockers(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> T
         let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
         let d = v.map(|p| (p - f.origin()).dot(n));
         if d.iter().all(|&d| d > m) || d.iter().all(|&d| d < -m) {
+            return false;
+        }
+        // Every shadow ray runs inside the parallelogram, so it crosses the triangle's
+        // plane only where that plane separates two of its corners by more than the
+        // margin: a wall that the parallelogram only touches (at the corner where the
+        // photon's first edge ended on it, the second pointing away) cannot block.
+        let side = corners.map(|c| t.normal.dot(c - t.p0));
+        if side.iter().all(|&h| h >= -m) || side.iter().all(|&h| h <= m) {
             return false;
         }
         // The triangle within the slab |h| ≤ m: its vertices there, and where its
