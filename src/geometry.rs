@@ -787,7 +787,10 @@ impl Parallelepiped {
         // The offset from the corner p at the segment point nearest it (clamped into the
         // segment: a box much larger than the segment is resolved where the segment is).
         let (s_ref, h) = seg.local_frame_clamped(self.origin);
-        let normals = face_normals(self.edges);
+        // Plain cross products: only the chosen pair's normal must be accurate (see
+        // `face_coordinates`), and the fallback forms all three carefully.
+        let [a, b, d] = self.edges;
+        let normals = [b.cross(d), d.cross(a), a.cross(b)];
         let rates = normals.map(|n| seg.dir.dot(n));
         // Anchor at the face crossing only where it lies on the segment: a crossing far
         // outside it (a box 1e25 long beside a short segment) would put the reference
@@ -802,7 +805,7 @@ impl Parallelepiped {
             .filter(|&(_, sigma)| on_segment(sigma))
             .unwrap_or_else(|| {
                 (
-                    normals.map(|n| Affine::along(seg, h, n * self.inv_det)),
+                    face_normals(self.edges).map(|n| Affine::along(seg, h, n * self.inv_det)),
                     0.0,
                 )
             });
@@ -868,6 +871,17 @@ impl Parallelepiped {
             0
         };
         let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+        // The crossing σ_i below moves with any error of n_i while the face formulas
+        // do not: a normal that cancels (two nearly parallel edges) is formed again
+        // from error-free products (`cross_product`'s test and route).
+        let (normal, rate) = if normal_norms[i] * 64.0 >= inf_norms[j] * inf_norms[k] {
+            (normals[i], rates[i])
+        } else {
+            let n = cross_cancelled(self.edges[j], self.edges[k], normals[i]);
+            (n, w.dot(n))
+        };
+        let mut rates = *rates;
+        rates[i] = rate;
         // Entering through c_i = 0 (the plane through p) if c_i grows along the segment,
         // else through c_i = 1 (through p + e_i).
         let grows = rates[i] * self.inv_det >= 0.0;
@@ -877,7 +891,7 @@ impl Parallelepiped {
             (1.0, h - self.edges[i])
         };
         let inv = 1.0 / rates[i];
-        let sigma = -q.dot(normals[i]) * inv;
+        let sigma = -q.dot(normal) * inv;
         let m = q.cross(w);
         // The face formulas project the point's rounding (ε |q|, normal to the face)
         // along `w` into the face, which multiplies it by `1/cos θ_i`: a segment grazing
