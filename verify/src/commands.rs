@@ -83,11 +83,11 @@ pub struct RenderArgs {
 pub struct ProbeArgs {
     /// A built-in scene name or a TOML file (default: cornell-fog).
     pub scene: Option<String>,
-    /// Ray origin `x,y,z`.
-    #[arg(long)]
+    /// Ray origin `x,y,z` (a leading minus sign is a coordinate, not an option).
+    #[arg(long, allow_hyphen_values = true)]
     pub origin: String,
     /// Ray direction `x,y,z` (normalised).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dir: String,
     /// Only the medium up to this distance along the ray.
     #[arg(long)]

@@ -776,6 +776,27 @@ fn an_unknown_estimator_lists_the_valid_ones() {
     }
 }
 
+/// Negative coordinates are values, not options: `--dir -0.1,0,1` probes that ray
+/// (clap took `-0.1,0,1` for an unknown flag before `allow_hyphen_values`).
+#[test]
+fn probe_takes_negative_coordinates() {
+    let out = cli(&[
+        "probe",
+        "infinite-point",
+        "--origin",
+        "-0.5,0,0",
+        "--dir",
+        "-0.1,0,1",
+        "--estimator",
+        "pt",
+        "--time",
+        "0.2",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(text.contains("\"radiance\""), "{text}");
+}
+
 #[test]
 fn a_small_primitive_budget_gives_the_budget_message() {
     let dir = scratch("budget");
