@@ -692,17 +692,19 @@ impl Parallelepiped {
         if !(origin.is_finite() && a.is_finite() && b.is_finite() && d.is_finite()) {
             return None;
         }
-        let det = a.dot(face_normals([a, b, d])[0]);
+        let normals = face_normals([a, b, d]);
+        let det = a.dot(normals[0]);
         let scale = a.length() * b.length() * d.length();
         if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
             return None;
         }
-        let box_ = Self {
+        let inv_det = 1.0 / det;
+        let finite = inv_det.is_finite() && normals.iter().all(|n| (*n * inv_det).is_finite());
+        finite.then_some(Self {
             origin,
             edges: [a, b, d],
-            inv_det: 1.0 / det,
-        };
-        (box_.inv_det.is_finite() && box_.duals().iter().all(|v| v.is_finite())).then_some(box_)
+            inv_det,
+        })
     }
 
     /// The dual frame `(b × d, d × a, a × b) / det[a, b, d]`: `α = (x − p)·dual[0]`, ….
@@ -938,6 +940,20 @@ impl Parallelepiped {
 /// fuzz finding). So each is formed by [`cross_product`].
 #[inline(always)]
 fn face_normals([a, b, d]: [DVec3; 3]) -> [DVec3; 3] {
+    let plain = [b.cross(d), d.cross(a), a.cross(b)];
+    let [na, nb, nd] = [a, b, d].map(|e| e.abs().max_element());
+    let cancels = |n: DVec3, scale: f64| n.abs().max_element() * 64.0 < scale;
+    if cancels(plain[0], nb * nd) || cancels(plain[1], nd * na) || cancels(plain[2], na * nb) {
+        face_normals_careful([a, b, d])
+    } else {
+        plain
+    }
+}
+
+/// [`face_normals`] with each normal through [`cross_product`].
+#[cold]
+#[inline(never)]
+fn face_normals_careful([a, b, d]: [DVec3; 3]) -> [DVec3; 3] {
     [(b, d), (d, a), (a, b)].map(|(u, v)| cross_product(u, v))
 }
 
