@@ -876,11 +876,11 @@ impl Parallelepiped {
         // The crossing σ_i below moves with any error of n_i while the face formulas
         // do not: a normal that cancels (two nearly parallel edges) is formed again
         // from error-free products (`cross_product`'s test and route).
-        let (normal, rate) = if normal_norms[i] * 64.0 >= inf_norms[j] * inf_norms[k] {
-            (normals[i], rates[i])
-        } else {
+        let (normal, rate) = if cancels(normal_norms[i], inf_norms[j] * inf_norms[k]) {
             let n = cross_cancelled(self.edges[j], self.edges[k], normals[i]);
             (n, w.dot(n))
+        } else {
+            (normals[i], rates[i])
         };
         let mut rates = *rates;
         rates[i] = rate;
@@ -942,8 +942,8 @@ impl Parallelepiped {
 fn face_normals([a, b, d]: [DVec3; 3]) -> [DVec3; 3] {
     let plain = [b.cross(d), d.cross(a), a.cross(b)];
     let [na, nb, nd] = [a, b, d].map(|e| e.abs().max_element());
-    let cancels = |n: DVec3, scale: f64| n.abs().max_element() * 64.0 < scale;
-    if cancels(plain[0], nb * nd) || cancels(plain[1], nd * na) || cancels(plain[2], na * nb) {
+    let [ma, mb, md] = plain.map(|n| n.abs().max_element());
+    if cancels(ma, nb * nd) || cancels(mb, nd * na) || cancels(md, na * nb) {
         face_normals_careful([a, b, d])
     } else {
         plain
@@ -963,11 +963,22 @@ fn face_normals_careful([a, b, d]: [DVec3; 3]) -> [DVec3; 3] {
 #[inline(always)]
 fn cross_product(u: DVec3, v: DVec3) -> DVec3 {
     let n = u.cross(v);
-    if n.abs().max_element() * 64.0 >= u.abs().max_element() * v.abs().max_element() {
-        n
-    } else {
+    if cancels(
+        n.abs().max_element(),
+        u.abs().max_element() * v.abs().max_element(),
+    ) {
         cross_cancelled(u, v, n)
+    } else {
+        n
     }
+}
+
+/// Whether a cross product of max-norm `n_max` cancels, for factors whose max-norms
+/// multiply to `scale`: below 1/64 of it (an angle below about 1.5°), where its plain
+/// rounding `ε · scale` exceeds 64 ulp of its own.
+#[inline(always)]
+fn cancels(n_max: f64, scale: f64) -> bool {
+    n_max * 64.0 < scale
 }
 
 /// `u × v` by [`difference_of_products`](crate::math::difference_of_products) per component, for a cross product
