@@ -8,6 +8,66 @@ use crate::geometry::{Affine, Parallelogram, Segment};
 use crate::math;
 use crate::phase::Phase;
 
+/// What a photon plane stores of its edges' optical depths: [`AnyEdges`] (short or
+/// long, 16 bytes) or [`ShortEdges`] (both short, nothing: the edge throughput is 1 and
+/// its exponent is not computed at all).
+pub trait EdgeDepths: Copy + core::fmt::Debug + PartialEq + private::Sealed {
+    /// The storage of the depths `[k_a t_a, k_b t_b]`; `None` if it cannot hold them.
+    fn from_depths(depths: [f64; 2]) -> Option<Self>;
+    /// The depths `[k_a t_a, k_b t_b]` (0 for a short edge).
+    fn depths(&self) -> [f64; 2];
+    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β` (exactly
+    /// 0 for short edges and finite `α`, `β`).
+    fn exponent(&self, alpha: f64, beta: f64) -> f64;
+}
+
+mod private {
+    pub trait Sealed {}
+    impl Sealed for super::AnyEdges {}
+    impl Sealed for super::ShortEdges {}
+}
+
+/// Edge depths of any plane: the optical depths `k_a t_a`, `k_b t_b` of the whole
+/// edges (0 for short ones), so that the edge throughput's exponent is affine in
+/// `(α, β)` with no length to recover per query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnyEdges([f64; 2]);
+
+impl EdgeDepths for AnyEdges {
+    #[inline]
+    fn from_depths(depths: [f64; 2]) -> Option<Self> {
+        Some(Self(depths))
+    }
+    #[inline]
+    fn depths(&self) -> [f64; 2] {
+        self.0
+    }
+    #[inline]
+    fn exponent(&self, alpha: f64, beta: f64) -> f64 {
+        self.0[0] * alpha + self.0[1] * beta
+    }
+}
+
+/// Edge depths of a short–short plane (the one the paper's renderer builds): none
+/// stored, none computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShortEdges;
+
+impl EdgeDepths for ShortEdges {
+    #[inline]
+    fn from_depths(depths: [f64; 2]) -> Option<Self> {
+        (depths == [0.0, 0.0]).then_some(Self)
+    }
+    #[inline]
+    fn depths(&self) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+    #[inline]
+    fn exponent(&self, _alpha: f64, _beta: f64) -> f64 {
+        0.0
+    }
+}
+
 /// A photon plane `x + α t_a w_a + β t_b w_b`, `α, β ∈ [0, 1]`, swept from the photon
 /// vertex `x` along two path segments, with the weight `Φ` before the first swept
 /// distance.
@@ -19,19 +79,19 @@ use crate::phase::Phase;
 /// `(x + α a, w_b, β t_b)`.
 ///
 /// The frame is precomputed at construction, as a renderer does once per primitive.
-/// The whole plane is 128 bytes (checked at compile time): what is cheap to recompute
-/// (edge lengths, the dual vectors) is recomputed per query.
+/// `PhotonPlane` (any edges, [`new`](Self::new)) is 128 bytes and
+/// `PhotonPlane<ShortEdges>` (both edges short, [`short`](PhotonPlane::short)) 112
+/// (checked at compile time): what is cheap to recompute (edge lengths, the dual
+/// vectors) is recomputed per query.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PhotonPlane {
+pub struct PhotonPlane<D: EdgeDepths = AnyEdges> {
     frame: Parallelogram,
     weight: f64,
-    /// The optical depths `k_a t_a`, `k_b t_b` of the whole edges (0 for short ones),
-    /// so that the edge throughput's exponent is affine in `(α, β)` with no length
-    /// to recover per query.
-    depth: [f64; 2],
+    depth: D,
 }
 
 const _: () = assert!(core::mem::size_of::<PhotonPlane>() <= 128);
+const _: () = assert!(core::mem::size_of::<PhotonPlane<ShortEdges>>() <= 112);
 
 impl PhotonPlane {
     /// A plane, checked.
@@ -44,14 +104,30 @@ impl PhotonPlane {
     /// beam along `a` for such a sample.
     #[must_use]
     pub fn new(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
+        Self::build(origin, a, b, weight)
+    }
+}
+
+impl PhotonPlane<ShortEdges> {
+    /// A short–short plane, checked as [`PhotonPlane::new`]; `None` also if an edge
+    /// is long (its decay not 0).
+    #[must_use]
+    pub fn short(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
+        Self::build(origin, a, b, weight)
+    }
+}
+
+impl<D: EdgeDepths> PhotonPlane<D> {
+    fn build(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
         if !(a.is_valid() && b.is_valid() && weight >= 0.0 && weight.is_finite()) {
             return None;
         }
+        let depth = D::from_depths([a.decay * a.length, b.decay * b.length])?;
         let frame = Parallelogram::new(origin, a.vector(), b.vector())?;
         Some(Self {
             frame,
             weight,
-            depth: [a.decay * a.length, b.decay * b.length],
+            depth,
         })
     }
 
@@ -66,14 +142,14 @@ impl PhotonPlane {
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> Edge {
-        Edge::from_vector_depth(self.frame.edge_a(), self.depth[0])
+        Edge::from_vector_depth(self.frame.edge_a(), self.depth.depths()[0])
     }
 
     /// The second edge (direction and length recovered from the edge vector, to an ulp).
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> Edge {
-        Edge::from_vector_depth(self.frame.edge_b(), self.depth[1])
+        Edge::from_vector_depth(self.frame.edge_b(), self.depth.depths()[1])
     }
 
     /// The weight `Φ`.
@@ -130,11 +206,10 @@ impl PhotonPlane {
         (on_a, b / len_b, beta * len_b)
     }
 
-    /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β` (exactly
-    /// 0 for short edges and finite `α`, `β`).
+    /// The exponent of the edges' distance throughput ([`EdgeDepths::exponent`]).
     #[inline]
     fn edge_exponent(&self, alpha: f64, beta: f64) -> f64 {
-        self.depth[0] * alpha + self.depth[1] * beta
+        self.depth.exponent(alpha, beta)
     }
 }
 
@@ -151,9 +226,9 @@ impl PhotonPlane {
 /// `None` if the segment misses the plane, lies in it, or the Jacobian is so small
 /// (a ray grazing the plane at ~1e-300 rad) that the value overflows.
 #[inline]
-pub fn qb0d<P: Phase>(
+pub fn qb0d<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
-    plane: &PhotonPlane,
+    plane: &PhotonPlane<D>,
     seg: &Segment,
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
@@ -186,9 +261,9 @@ pub fn qb0d<P: Phase>(
 /// `[0, 1)`, or the value overflows. A segment parallel to the plane gets all of its
 /// range inside the slab or none.
 #[inline]
-pub fn qb1d<P: Phase>(
+pub fn qb1d<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
-    plane: &PhotonPlane,
+    plane: &PhotonPlane<D>,
     seg: &Segment,
     r: f64,
     u: &[f64],
@@ -218,4 +293,69 @@ pub fn qb1d<P: Phase>(
     let inv_jacobian = plane.inv_area_jacobian();
     let value = sigma_s * sigma_s * phase * plane.weight * integral * inv_jacobian / (2.0 * r);
     Contribution::finite(value, slab.chord, 1.0 / inv_jacobian, u.len() as u32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control_variate::ChordSampling;
+    use crate::phase::{HenyeyGreenstein, Isotropic};
+    use crate::random::uniform;
+    use rand_pcg::Pcg64Mcg;
+
+    fn unit(rng: &mut Pcg64Mcg) -> DVec3 {
+        loop {
+            let v = DVec3::new(uniform(rng), uniform(rng), uniform(rng)) * 2.0 - 1.0;
+            let l = v.length();
+            if l > 0.1 && l < 1.0 {
+                return v / l;
+            }
+        }
+    }
+
+    /// A short–short plane without stored depths gives the values of the general
+    /// plane with zero depths, bit for bit (its exponent is exactly 0 there: the
+    /// general form's `0 α + 0 β`), for both estimators and both phase functions;
+    /// `short` refuses a long edge, which the general plane takes.
+    #[test]
+    fn short_planes_match_general_planes_with_short_edges() {
+        let mut rng = Pcg64Mcg::new(0x5eed_0004);
+        let iso = Medium::new(0.9, 0.1, Isotropic).unwrap();
+        let hg = Medium::new(0.9, 0.1, HenyeyGreenstein::new(0.9).unwrap()).unwrap();
+        let mut hits = 0;
+        for _ in 0..2000 {
+            let (a, b) = (
+                Edge::short(unit(&mut rng), 0.1 + uniform(&mut rng)),
+                Edge::short(unit(&mut rng), 0.1 + uniform(&mut rng)),
+            );
+            let origin = DVec3::new(uniform(&mut rng), uniform(&mut rng), uniform(&mut rng));
+            let (Some(any), Some(short)) = (
+                PhotonPlane::new(origin, a, b, 0.7),
+                PhotonPlane::short(origin, a, b, 0.7),
+            ) else {
+                continue;
+            };
+            let target = origin + a.vector() * uniform(&mut rng) + b.vector() * uniform(&mut rng);
+            let dir = unit(&mut rng);
+            let seg = Segment::new(target - dir * 2.0, dir, 0.0, 4.0).unwrap();
+            let u = [uniform(&mut rng)];
+            let cv = ChordSampling::ControlVariate;
+            let vis = |_: DVec3, _: DVec3, _: f64| true;
+            let got = qb1d(&iso, &short, &seg, 0.02, &u, cv, vis);
+            assert_eq!(got, qb1d(&iso, &any, &seg, 0.02, &u, cv, vis));
+            assert_eq!(
+                qb1d(&hg, &short, &seg, 0.02, &u, cv, vis),
+                qb1d(&hg, &any, &seg, 0.02, &u, cv, vis)
+            );
+            assert_eq!(qb0d(&iso, &short, &seg, vis), qb0d(&iso, &any, &seg, vis));
+            assert_eq!(short.edge_a(), any.edge_a());
+            assert_eq!(short.weight(), any.weight());
+            hits += usize::from(got.is_some());
+        }
+        assert!(hits > 500, "only {hits} chords");
+        let long = Edge::long(DVec3::X, 1.0, 0.5);
+        let b = Edge::short(DVec3::Y, 1.0);
+        assert!(PhotonPlane::new(DVec3::ZERO, long, b, 1.0).is_some());
+        assert!(PhotonPlane::short(DVec3::ZERO, long, b, 1.0).is_none());
+    }
 }

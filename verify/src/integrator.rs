@@ -189,7 +189,7 @@ pub struct Primitives {
     beams: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonBeam>>,
     /// Planes (kernel weight: the grey part of the power), and their groups and
     /// blockers (the store without its planes).
-    planes: PrimitiveIndex<photon_kernels::estimator::PhotonPlane>,
+    planes: PrimitiveIndex<crate::photon::Plane>,
     plane_info: PlaneStore,
     volumes: PrimitiveIndex<Stored<photon_kernels::estimator::PhotonVolume>>,
     /// Tracing statistics.

@@ -12,7 +12,13 @@
 //! it ended.
 
 use glam::DVec3;
-use photon_kernels::estimator::{Edge, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume};
+use photon_kernels::estimator::{
+    Edge, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume, ShortEdges,
+};
+
+/// The renderer's photon plane: both edges short (it builds no long ones), so the kernel
+/// stores no edge depths (112 bytes instead of 128).
+pub type Plane = PhotonPlane<ShortEdges>;
 use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
 use photon_kernels::transmittance::sample_free_flight;
 use rayon::prelude::*;
@@ -134,7 +140,7 @@ pub struct PlaneGroup {
 #[derive(Clone, Debug, Default)]
 pub struct PlaneStore {
     /// The planes, ordered by group.
-    pub planes: Vec<PhotonPlane>,
+    pub planes: Vec<Plane>,
     /// The groups, in order.
     pub groups: Vec<PlaneGroup>,
     /// Per plane (also once [`planes`](Self::planes) is taken).
@@ -261,7 +267,7 @@ pub struct PhotonMap {
     /// Photon planes (short–short).
     pub planes: PlaneStore,
     /// Planes as traced, with their group keys (grouped by [`trace`]).
-    traced_planes: Vec<(PlaneKey, PhotonPlane, TracedBlockers)>,
+    traced_planes: Vec<(PlaneKey, Plane, TracedBlockers)>,
     /// Photon volumes.
     pub volumes: Vec<Stored<PhotonVolume>>,
     /// Statistics.
@@ -619,7 +625,7 @@ fn emit_plane(
         return;
     }
     let sigma_s = scene.medium.map_or(0.0, |m| m.sigma_s.x);
-    match PhotonPlane::new(
+    match Plane::short(
         seg.start,
         Edge::short(seg.dir, seg.length),
         Edge::short(b.dir, b.length),
@@ -702,8 +708,7 @@ fn emit_volume(
             map.stats.volume_fallbacks += 1;
             let u = rng.uniform() * seg.length;
             let origin = seg.start + seg.dir * u;
-            if let Some(plane) = PhotonPlane::new(origin, eb, ed, seg.grey * (sigma_s * seg.length))
-            {
+            if let Some(plane) = Plane::short(origin, eb, ed, seg.grey * (sigma_s * seg.length)) {
                 let f = plane.frame();
                 let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
                 let (lo, hi) = bounds(&[p, p + a, p + b, p + a + b]);
@@ -728,7 +733,7 @@ fn emit_volume(
 /// tested against these triangles alone (with the same exact test) is blocked exactly
 /// when one through the BVH is. Medium boundaries count where a bounded medium's
 /// shadow rays stop at them (`Scene::occluded_or_leaves`).
-fn plane_blockers(scene: &Scene, plane: &PhotonPlane, lo: DVec3, hi: DVec3) -> TracedBlockers {
+fn plane_blockers(scene: &Scene, plane: &Plane, lo: DVec3, hi: DVec3) -> TracedBlockers {
     let f = plane.frame();
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
     let m = 1e-9 * scale;
@@ -831,8 +836,8 @@ pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
 pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
     std::mem::size_of::<Stored<PhotonPoint>>(),
     std::mem::size_of::<Stored<PhotonBeam>>(),
-    std::mem::size_of::<PhotonPlane>() + std::mem::size_of::<PlaneMeta>(),
+    std::mem::size_of::<Plane>() + std::mem::size_of::<PlaneMeta>(),
     std::mem::size_of::<Stored<PhotonVolume>>(),
 ];
 
-const _: () = assert!(std::mem::size_of::<PhotonPlane>() <= 128);
+const _: () = assert!(std::mem::size_of::<Plane>() + std::mem::size_of::<PlaneMeta>() <= 128);
