@@ -97,6 +97,19 @@ fn plane_benches(c: &mut Criterion) {
     g.bench("qb1d cv iso long edges (all hit)", &long, |(p, s, r, u)| {
         qb1d(&iso, p, s, *r, &[*u], cv, |_, _, _| true)
     });
+    // The same planes stored as a short–short renderer stores them (no edge depths).
+    let short: Vec<_> = all
+        .iter()
+        .map(|&(p, s, r, u)| {
+            let plane = PhotonPlane::short(p.frame().origin(), p.edge_a(), p.edge_b(), WEIGHT);
+            (plane.expect("short plane"), s, r, u)
+        })
+        .collect();
+    g.bench(
+        "qb1d cv iso, short plane (all hit)",
+        &short,
+        |(p, s, r, u)| qb1d(&iso, p, s, *r, &[*u], cv, |_, _, _| true),
+    );
     // The shadow-ray set-up a real closure needs: its arguments must be computed.
     g.bench(
         "qb1d cv iso, shadow ray formed (all hit)",
