@@ -782,7 +782,10 @@ impl Parallelepiped {
     /// alike. So each difference of two crossings is `det` times a quantity
     /// accurate to a few ulp; the chord length carries the same rounding of `det` as
     /// [`volume`](Self::volume), and `length / volume` (what an estimator divides)
-    /// stays accurate however flat the box.
+    /// stays accurate however thin the box is in one edge. Not yet for a box flat
+    /// because two of its edges are nearly parallel: a chord leaving through a face of
+    /// the cancelling pair was measured 7.7e-5 off (conditioning 2.4e-9; the ignored
+    /// test `flat_box_chord_leaving_through_the_cancelling_pair`).
     #[inline]
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
@@ -930,8 +933,8 @@ impl Parallelepiped {
     }
 }
 
-/// The face normals `b × d, d × a, a × b` of the edges `[a, b, d]`, each to a few ulp
-/// of its own length.
+/// The face normals `b × d, d × a, a × b` of the edges `[a, b, d]`, each within 64 ulp
+/// of its own length (a few ulp where it cancels).
 ///
 /// A cross product of two nearly (anti)parallel edges cancels: formed plainly it errs
 /// by about `ε |e_j| |e_k|`, which relative to `|e_j × e_k|` is `ε / sin θ`, and a face
@@ -1216,6 +1219,47 @@ pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
 mod tests {
     use super::*;
 
+    /// A flat box (`d` 1e-6 rad from `a`, generically rotated, so that `n_b = d × a`
+    /// cancels) crossed by a ray that enters through a δ face and leaves through the
+    /// β = 1 face: the exit is read by Cramer's rule with `n_b`, which must then be
+    /// formed carefully. Expected by exact rational arithmetic (Python `fractions`) on
+    /// these f64 inputs: the chord `[0.9999996867908048, 1.000000174005108]`, length
+    /// 4.872143033550713e-7, `det` −4.999999999816073e-7, `length / volume`
+    /// 0.9744286067459873. Its conditioning, measured the same way (20 perturbations of
+    /// every input component by up to ε relative, each solved exactly): `length /
+    /// volume` moves by at most 2.4e-9 relative, κ ≈ 1.1e7. Allowed: 64 ε κ = 1.6e-7.
+    ///
+    /// **Crate bug, open** (found in the session-4 review, older than it: 59be894 gives
+    /// the same): the chord gives 7.7e-5 relative, 3e11 ε, far beyond the
+    /// conditioning (re-forming the cancelling `n_b` for Cramer's rule as well gave
+    /// 1.35e-4, so that is not the cause); the `chord` doc's "stays accurate however
+    /// flat the box" does not hold for a box flat because two edges are nearly
+    /// parallel.
+    #[test]
+    #[ignore = "crate bug, open: flat box from nearly parallel edges, chord length/volume 7.7e-5 off"]
+    fn flat_box_chord_leaving_through_the_cancelling_pair() {
+        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        let p = v(0.1, 0.2, 0.3);
+        let a = v(-0.3566425243013265, 0.45983937684029086, 0.8132366552038284);
+        let b = v(0.2191192621974397, -0.34321082756235266, 0.2901604328264188);
+        let d = v(-0.3566433493787842, 0.45983881348133077, 0.8132366119155998);
+        let o = v(0.7694876120298213, 0.869534274848493, 0.9528106238521974);
+        let w = v(-0.664354133848341, -0.7368416109932764, 0.1252917600940067);
+        let boxed = Parallelepiped::new(p, a, b, d).expect("normalised determinant 1e-6");
+        let seg = Segment::new(o, w, 0.0, 2.0).unwrap();
+        let c = boxed.chord(&seg).expect("exactly a chord").local.span;
+        // Exact: det = −4.999999999816073e-7, length / volume = 0.9744286067459873.
+        let want = 0.9744286067459873;
+        let got = c.length() / boxed.volume();
+        let rel = (got - want).abs() / want;
+        assert!(
+            rel <= 64.0 * f64::EPSILON * 1.1e7,
+            "length {:e} / volume {:e} = {got}, {rel:e} relative",
+            c.length(),
+            boxed.volume()
+        );
+    }
+
     /// A cancelling cross product to the last bit. Derived by hand: with
     /// `x = y' = 1 + 2⁻³⁰`, `y = 1`, `x' = 1 + 2⁻²⁹ + 2⁻⁵²` (all exact in f64), the z
     /// component `x y' − y x' = (1 + 2⁻²⁹ + 2⁻⁶⁰) − (1 + 2⁻²⁹ + 2⁻⁵²) = 2⁻⁶⁰ − 2⁻⁵²`,
@@ -1230,9 +1274,6 @@ mod tests {
         assert_ne!(u.cross(v).z, want, "the plain product should cancel here");
         // Swapped factors: the opposite normal, as exactly.
         assert_eq!(cross_product(v, u), DVec3::new(0.0, 0.0, -want));
-        // Well-separated edges take the plain product.
-        let (a, b) = (DVec3::new(1.0, 2.0, 3.0), DVec3::new(-2.0, 0.5, 1.0));
-        assert_eq!(cross_product(a, b), a.cross(b));
     }
 
     #[test]

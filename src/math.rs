@@ -272,7 +272,8 @@ pub fn sinh_ratio_half(tau: f64) -> f64 {
 
 /// `a b` exactly, as `hi + lo` (Dekker 1971, by splitting each factor in halves of 26
 /// bits: the x86-64 baseline has no FMA). Exact for factors below `2^995` whose product
-/// neither overflows nor underflows; non-finite parts beyond that.
+/// neither overflows nor comes near underflow (the low halves' product must stay
+/// normal: `|a b|` above about `2^-969`); non-finite parts beyond `2^995`.
 #[inline]
 pub(crate) fn two_product(a: f64, b: f64) -> (f64, f64) {
     let split = |x: f64| {
@@ -285,10 +286,11 @@ pub(crate) fn two_product(a: f64, b: f64) -> (f64, f64) {
     (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
 }
 
-/// `a b − c d` to about an ulp of the result however much the two products cancel:
-/// both products error-free ([`two_product`]), their leading difference with its
-/// rounding recovered (TwoSum), then the small parts added. Non-finite where
-/// [`two_product`] is.
+/// `a b − c d` with an error of a few ulp of the result plus `O(ε²) max(|a b|, |c d|)`,
+/// however much the two products cancel: both products error-free ([`two_product`]),
+/// their leading difference with its rounding recovered (TwoSum), then the small parts
+/// added. (For the cross products of edges more than 1e-12 rad apart the second term is
+/// far below the first.) Non-finite where [`two_product`] is.
 #[inline]
 pub(crate) fn difference_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
     let (p, e) = two_product(a, b);

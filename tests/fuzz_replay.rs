@@ -1283,8 +1283,8 @@ fn pb3d_grazing_ball_chord_within_conditioning() {
 /// α pair is chosen, and `σ_i` came out 9.8e-13 late — so late that the old chord
 /// (around s = 9.6e-13) was spurious: exactly, the segment's α-slab crossing is
 /// `s ∈ [−2.297e-14, −2.175e-14]`, before `s_min = 2.08e-14`, and the chord is empty.
-/// Fixed by forming a cancelling cross product from error-free products
-/// (`face_normals`). Expected values: exact rational arithmetic (Python `fractions`)
+/// Fixed by forming the chosen pair's normal, where it cancels, from error-free
+/// products (`cross_cancelled`; `face_normals` for the determinant and the fallback). Expected values: exact rational arithmetic (Python `fractions`)
 /// on the f64 inputs, each coordinate `(x − p)·n_m / det` with `n_m`, `det` exact.
 #[test]
 fn parallelepiped_chord_crossing_from_cancelled_normal() {

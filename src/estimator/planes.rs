@@ -109,8 +109,8 @@ impl PhotonPlane {
 }
 
 impl PhotonPlane<ShortEdges> {
-    /// A short–short plane, checked as [`PhotonPlane::new`]; `None` also if an edge
-    /// is long (its decay not 0).
+    /// A short–short plane, checked as [`PhotonPlane::new`]; `None` also if an edge's
+    /// optical depth `k t` is not 0 (a long edge).
     #[must_use]
     pub fn short(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
         Self::build(origin, a, b, weight)

@@ -731,8 +731,11 @@ fn emit_volume(
 /// unit square widened by `m`. The margin `m` (1e-9 of the coordinates) and the polygon
 /// test's own far exceed the rounding of the exact ray–triangle test, so a shadow ray
 /// tested against these triangles alone (with the same exact test) is blocked exactly
-/// when one through the BVH is. Medium boundaries count where a bounded medium's
-/// shadow rays stop at them (`Scene::occluded_or_leaves`).
+/// when one through the BVH is, except a ray that crosses a triangle's plane by less
+/// than `m` where the parallelogram only touches it (its corners all within `m` of one
+/// side): such a wall is not listed, and its rounding-level self-occlusion is
+/// dropped. Medium boundaries count where a bounded medium's shadow rays stop at them
+/// (`Scene::occluded_or_leaves`).
 fn plane_blockers(scene: &Scene, plane: &Plane, lo: DVec3, hi: DVec3) -> TracedBlockers {
     let f = plane.frame();
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
