@@ -410,7 +410,7 @@ impl Parallelogram {
     /// `None` for non-finite input or when `|a × b| ≤ DEGENERACY_THRESHOLD · |a| |b|`
     /// (edges parallel to within 1e-12 rad, or an edge of zero length). Edges parallel
     /// to 1e-9 rad are accepted, with the normal correct to a few ulp: the cross product
-    /// of nearly parallel edges is formed from error-free products ([`cross_product`]),
+    /// of nearly parallel edges is formed from error-free products (Dekker, TwoSum),
     /// not plainly (which errs by `ε / sin θ`, 1e-7 at 1e-9 rad).
     #[must_use]
     pub fn new(origin: DVec3, edge_a: DVec3, edge_b: DVec3) -> Option<Self> {
