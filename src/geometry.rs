@@ -693,7 +693,18 @@ impl Parallelepiped {
             return None;
         }
         let normals = face_normals([a, b, d]);
-        let det = a.dot(normals[0]);
+        // det = e_m · n_m for every m; the dot product of an edge with a normal nearly
+        // perpendicular to it cancels (a·(b × d) with a ≈ d), so take the m whose edge
+        // is most nearly along its normal.
+        let det = [a, b, d]
+            .into_iter()
+            .zip(normals)
+            .map(|(e, n)| (e.dot(n), e.abs().max_element() * n.abs().max_element()))
+            .fold((0.0, -1.0), |best, (dot, scale)| {
+                let cosine = dot.abs() / scale;
+                if cosine > best.1 { (dot, cosine) } else { best }
+            })
+            .0;
         let scale = a.length() * b.length() * d.length();
         if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
             return None;
@@ -782,10 +793,11 @@ impl Parallelepiped {
     /// alike. So each difference of two crossings is `det` times a quantity
     /// accurate to a few ulp; the chord length carries the same rounding of `det` as
     /// [`volume`](Self::volume), and `length / volume` (what an estimator divides)
-    /// stays accurate however thin the box is in one edge. Not yet for a box flat
-    /// because two of its edges are nearly parallel: a chord leaving through a face of
-    /// the cancelling pair was measured 7.7e-5 off (conditioning 2.4e-9; the ignored
-    /// test `flat_box_chord_leaving_through_the_cancelling_pair`).
+    /// stays accurate however flat the box, whether thin in one edge or flat because
+    /// two edges are nearly parallel: the cancelling normals are formed from error-free
+    /// products and `det` from its best-conditioned form (test
+    /// `flat_box_chord_leaving_through_the_cancelling_pair`: 2.7e-11 relative where
+    /// the conditioning allows 2.4e-9).
     #[inline]
     #[must_use]
     pub fn chord(&self, seg: &Segment) -> Option<BoxChord> {
@@ -857,7 +869,20 @@ impl Parallelepiped {
         // normalised determinant.
         let [ea, eb, ed] = self.edges.map(|e| e.abs().max_element());
         let inf_norms = [ea, eb, ed];
-        let normal_norms = normals.map(|n| n.abs().max_element());
+        let mut normal_norms = normals.map(|n| n.abs().max_element());
+        // A normal that cancels (two nearly parallel edges) is formed again from
+        // error-free products (`cross_product`'s test and route): the crossing σ_i
+        // below moves with any error of n_i while the face formulas do not, and Cramer's
+        // rule is taken for a coordinate exactly where its |n_m| is small.
+        let (mut normals, mut rates) = (*normals, *rates);
+        for m in 0..3 {
+            let (u, v) = ((m + 1) % 3, (m + 2) % 3);
+            if cancels(normal_norms[m], inf_norms[u] * inf_norms[v]) {
+                normals[m] = cross_cancelled(self.edges[u], self.edges[v], normals[m]);
+                rates[m] = w.dot(normals[m]);
+                normal_norms[m] = normals[m].abs().max_element();
+            }
+        }
         let bound = 16.0 * f64::EPSILON;
         let noise = [bound * eb * ed, bound * ed * ea, bound * ea * eb];
         let score = [0, 1, 2].map(|m| {
@@ -876,17 +901,6 @@ impl Parallelepiped {
             0
         };
         let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-        // The crossing σ_i below moves with any error of n_i while the face formulas
-        // do not: a normal that cancels (two nearly parallel edges) is formed again
-        // from error-free products (`cross_product`'s test and route).
-        let (normal, rate) = if cancels(normal_norms[i], inf_norms[j] * inf_norms[k]) {
-            let n = cross_cancelled(self.edges[j], self.edges[k], normals[i]);
-            (n, w.dot(n))
-        } else {
-            (normals[i], rates[i])
-        };
-        let mut rates = *rates;
-        rates[i] = rate;
         // Entering through c_i = 0 (the plane through p) if c_i grows along the segment,
         // else through c_i = 1 (through p + e_i).
         let grows = rates[i] * self.inv_det >= 0.0;
@@ -896,7 +910,7 @@ impl Parallelepiped {
             (1.0, h - self.edges[i])
         };
         let inv = 1.0 / rates[i];
-        let sigma = -q.dot(normal) * inv;
+        let sigma = -q.dot(normals[i]) * inv;
         let m = q.cross(w);
         // The face formulas project the point's rounding (ε |q|, normal to the face)
         // along `w` into the face, which multiplies it by `1/cos θ_i`: a segment grazing
@@ -1229,14 +1243,12 @@ mod tests {
     /// every input component by up to ε relative, each solved exactly): `length /
     /// volume` moves by at most 2.4e-9 relative, κ ≈ 1.1e7. Allowed: 64 ε κ = 1.6e-7.
     ///
-    /// **Crate bug, open** (found in the session-4 review, older than it: 59be894 gives
-    /// the same): the chord gives 7.7e-5 relative, 3e11 ε, far beyond the
-    /// conditioning (re-forming the cancelling `n_b` for Cramer's rule as well gave
-    /// 1.35e-4, so that is not the cause); the `chord` doc's "stays accurate however
-    /// flat the box" does not hold for a box flat because two edges are nearly
-    /// parallel.
+    /// Found in the session-4 review (older than it: 59be894 gave the same): the chord
+    /// was 7.7e-5 off, 3e11 ε. Two causes, both needed: the box's determinant
+    /// `a·(b × d)` cancels when `a ≈ d` (now the best conditioned of `e_m·n_m`), and the
+    /// β exit was read by Cramer's rule with the plain cancelling `n_b` (now re-formed
+    /// like the chosen pair's). With both: 2.7e-11.
     #[test]
-    #[ignore = "crate bug, open: flat box from nearly parallel edges, chord length/volume 7.7e-5 off"]
     fn flat_box_chord_leaving_through_the_cancelling_pair() {
         let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
         let p = v(0.1, 0.2, 0.3);
