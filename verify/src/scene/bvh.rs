@@ -123,18 +123,8 @@ pub fn intersect(tri: &Triangle, origin: DVec3, dir: DVec3, t_min: f64, t_max: f
     (t > t_min && t < t_max).then_some(t)
 }
 
-/// Whether the triangle blocks the open segment `(0, dist)` along the unit `dir` from
-/// `origin`: [`intersect`], after a cheaper test that gives the same answer: a segment
-/// whose ends lie on one side of the triangle's plane, both farther from it than 1e-9
-/// of the coordinates (far above the rounding of either test), cannot cross it.
-#[inline]
-pub fn blocks(tri: &Triangle, origin: DVec3, dir: DVec3, dist: f64) -> bool {
-    ShadowSegment::new(origin, dir, dist).blocked_by(tri)
-}
-
-/// A shadow ray's open segment `(0, dist)` along the unit `dir` from `origin`, with what
-/// [`blocks`] needs of it computed once for a list of triangles: its end and the size
-/// of its coordinates.
+/// A shadow ray's open segment `(0, dist)` along the unit `dir` from `origin`, with its
+/// end and the size of its coordinates computed once for a list of triangles.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadowSegment {
     origin: DVec3,
@@ -159,7 +149,10 @@ impl ShadowSegment {
         }
     }
 
-    /// [`blocks`] for this segment.
+    /// Whether the triangle blocks the segment: [`intersect`], after a cheaper test
+    /// that gives the same answer: a segment whose ends lie on one side of the
+    /// triangle's plane, both farther from it than 1e-9 of the coordinates (far above
+    /// the rounding of either test), cannot cross it.
     #[inline]
     pub fn blocked_by(&self, tri: &Triangle) -> bool {
         let (h0, h1) = (
