@@ -804,10 +804,10 @@ impl Parallelepiped {
         // The offset from the corner p at the segment point nearest it (clamped into the
         // segment: a box much larger than the segment is resolved where the segment is).
         let (s_ref, h) = seg.local_frame_clamped(self.origin);
-        // Plain cross products: only the chosen pair's normal must be accurate (see
-        // `face_coordinates`), and the fallback forms all three carefully.
-        let [a, b, d] = self.edges;
-        let normals = [b.cross(d), d.cross(a), a.cross(b)];
+        // Any normal that cancels formed from error-free products: the crossing σ_i
+        // moves with an error of n_i while the face formulas do not, and Cramer's rule is
+        // taken for a coordinate exactly where its |n_m| is small.
+        let normals = face_normals(self.edges);
         let rates = normals.map(|n| seg.dir.dot(n));
         // Anchor at the face crossing only where it lies on the segment: a crossing far
         // outside it (a box 1e25 long beside a short segment) would put the reference
@@ -822,7 +822,7 @@ impl Parallelepiped {
             .filter(|&(_, sigma)| on_segment(sigma))
             .unwrap_or_else(|| {
                 (
-                    face_normals(self.edges).map(|n| Affine::along(seg, h, n * self.inv_det)),
+                    normals.map(|n| Affine::along(seg, h, n * self.inv_det)),
                     0.0,
                 )
             });
@@ -869,20 +869,7 @@ impl Parallelepiped {
         // normalised determinant.
         let [ea, eb, ed] = self.edges.map(|e| e.abs().max_element());
         let inf_norms = [ea, eb, ed];
-        let mut normal_norms = normals.map(|n| n.abs().max_element());
-        // A normal that cancels (two nearly parallel edges) is formed again from
-        // error-free products (`cross_product`'s test and route): the crossing σ_i
-        // below moves with any error of n_i while the face formulas do not, and Cramer's
-        // rule is taken for a coordinate exactly where its |n_m| is small.
-        let (mut normals, mut rates) = (*normals, *rates);
-        for m in 0..3 {
-            let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-            if cancels(normal_norms[m], inf_norms[u] * inf_norms[v]) {
-                normals[m] = cross_cancelled(self.edges[u], self.edges[v], normals[m]);
-                rates[m] = w.dot(normals[m]);
-                normal_norms[m] = normals[m].abs().max_element();
-            }
-        }
+        let normal_norms = normals.map(|n| n.abs().max_element());
         let bound = 16.0 * f64::EPSILON;
         let noise = [bound * eb * ed, bound * ed * ea, bound * ea * eb];
         let score = [0, 1, 2].map(|m| {
