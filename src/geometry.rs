@@ -450,6 +450,15 @@ impl Parallelogram {
         self.dual_b.cross(self.normal) * self.area
     }
 
+    /// The four corners `p, p + a, p + b, p + a + b` (edges rebuilt, to a few ulp):
+    /// what a renderer bounds the plane by.
+    #[inline]
+    #[must_use]
+    pub fn corners(&self) -> [DVec3; 4] {
+        let (p, a, b) = (self.origin, self.edge_a(), self.edge_b());
+        [p, p + a, p + b, p + a + b]
+    }
+
     /// The edge vector `b = |a × b| (n̂ × dual_a)` (rebuilt, to a few ulp).
     #[inline]
     #[must_use]

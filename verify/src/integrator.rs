@@ -227,9 +227,7 @@ impl Primitives {
                 )
             }),
             planes: PrimitiveIndex::build(planes, |q| {
-                let f = q.frame();
-                let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
-                pad(photon::bounds(&[p, p + a, p + b, p + a + b]), planes_r)
+                pad(photon::bounds(&q.frame().corners()), planes_r)
             }),
             plane_info: map.planes,
             volumes: PrimitiveIndex::build(map.volumes, |v| {
@@ -273,11 +271,10 @@ impl Primitives {
         });
         let hp = planes_r * (1.0 + 1e-9);
         self.planes.prepare_camera_grid(proj, |q| {
-            let f = q.frame();
-            let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
+            let (f, p) = (q.frame(), q.frame().origin());
             let n = f.normal() * hp;
             let mut v = Vec::with_capacity(8);
-            for corner in [p, p + a, p + b, p + a + b] {
+            for corner in f.corners() {
                 v.push(corner + n);
                 v.push(corner - n);
             }

@@ -15,10 +15,6 @@ use glam::DVec3;
 use photon_kernels::estimator::{
     Edge, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume, ShortEdges,
 };
-
-/// The renderer's photon plane: both edges short (it builds no long ones), so the kernel
-/// stores no edge depths (112 bytes instead of 128).
-pub type Plane = PhotonPlane<ShortEdges>;
 use photon_kernels::phase::{HenyeyGreenstein, Isotropic, Phase};
 use photon_kernels::transmittance::sample_free_flight;
 use rayon::prelude::*;
@@ -26,6 +22,10 @@ use rayon::prelude::*;
 use crate::sampling::{Rng, cosine_hemisphere};
 use crate::scene::Scene;
 use crate::transport::sample_emission;
+
+/// The renderer's photon plane: both edges short (it builds no long ones), so the kernel
+/// stores no edge depths (112 bytes instead of 128).
+pub type Plane = PhotonPlane<ShortEdges>;
 
 /// Which primitives to build.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -632,13 +632,7 @@ fn emit_plane(
         seg.grey,
     ) {
         Some(plane) => {
-            let (lo, hi) = bounds(&[
-                seg.start,
-                seg.start + seg.dir * seg.length,
-                seg.start + b.dir * b.length,
-                seg.start + seg.dir * seg.length + b.dir * b.length,
-            ]);
-            let blockers = plane_blockers(scene, &plane, lo, hi);
+            let blockers = plane_blockers(scene, &plane);
             let needs_visibility = !blockers.is_empty();
             map.stats.planes_and_volumes += 1;
             map.stats.visibility_free += u64::from(!needs_visibility);
@@ -709,10 +703,7 @@ fn emit_volume(
             let u = rng.uniform() * seg.length;
             let origin = seg.start + seg.dir * u;
             if let Some(plane) = Plane::short(origin, eb, ed, seg.grey * (sigma_s * seg.length)) {
-                let f = plane.frame();
-                let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
-                let (lo, hi) = bounds(&[p, p + a, p + b, p + a + b]);
-                let blockers = plane_blockers(scene, &plane, lo, hi);
+                let blockers = plane_blockers(scene, &plane);
                 map.traced_planes.push((
                     plane_key(seg.chroma, order, !blockers.is_empty()),
                     plane,
@@ -726,7 +717,7 @@ fn emit_volume(
 /// The triangles that can block a shadow ray of the plane: its rays run inside the
 /// parallelogram, so only a triangle that comes within a margin of it, and whose plane
 /// separates two of its corners by more than the margin, can. Triangles
-/// whose box touches the plane's box `[lo, hi]` are tested: the part of the triangle
+/// whose box touches the plane's box are tested: the part of the triangle
 /// within `m` of the plane (clipped at heights `±m`), in plane coordinates, against the
 /// unit square widened by `m`. The margin `m` (1e-9 of the coordinates) and the polygon
 /// test's own far exceed the rounding of the exact ray–triangle test, so a shadow ray
@@ -736,8 +727,10 @@ fn emit_volume(
 /// side): such a wall is not listed, and its rounding-level self-occlusion is
 /// dropped. Medium boundaries count where a bounded medium's shadow rays stop at them
 /// (`Scene::occluded_or_leaves`).
-fn plane_blockers(scene: &Scene, plane: &Plane, lo: DVec3, hi: DVec3) -> TracedBlockers {
+fn plane_blockers(scene: &Scene, plane: &Plane) -> TracedBlockers {
     let f = plane.frame();
+    let corners = f.corners();
+    let (lo, hi) = bounds(&corners);
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
     let m = 1e-9 * scale;
     let n = f.normal();
@@ -746,8 +739,6 @@ fn plane_blockers(scene: &Scene, plane: &Plane, lo: DVec3, hi: DVec3) -> TracedB
         len: 0,
         ids: [0; MAX_BLOCKERS],
     };
-    let (p, a, b) = (f.origin(), f.edge_a(), f.edge_b());
-    let corners = [p, p + a, p + b, p + a + b];
     let may_block = |i: u32| {
         if !bounded && scene.is_boundary(i) {
             return false;
