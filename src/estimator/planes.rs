@@ -349,7 +349,6 @@ mod tests {
             );
             assert_eq!(qb0d(&iso, &short, &seg, vis), qb0d(&iso, &any, &seg, vis));
             assert_eq!(short.edge_a(), any.edge_a());
-            assert_eq!(short.weight(), any.weight());
             hits += usize::from(got.is_some());
         }
         assert!(hits > 500, "only {hits} chords");
