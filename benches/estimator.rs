@@ -14,7 +14,7 @@ use criterion::{Criterion, criterion_group};
 use photon_kernels::control_variate::ChordSampling;
 use photon_kernels::estimator::{
     Contribution, Edge, Medium, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume, bb1d, pb2d,
-    pb3d, pp3d, qb0d, qb1d, vb, vp0d,
+    pb3d, pp3d, qb0d, qb1d, qb1d_from, vb, vp0d,
 };
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
@@ -109,6 +109,16 @@ fn plane_benches(c: &mut Criterion) {
         "qb1d cv iso, short plane (all hit)",
         &short,
         |(p, s, r, u)| qb1d(&iso, p, s, *r, &[*u], cv, |_, _, _| true),
+    );
+    // From a viewpoint per plane built outside the timed loop (a pinhole camera's).
+    let viewed: Vec<_> = short
+        .iter()
+        .map(|&(p, s, r, u)| (p, p.frame().viewpoint(s.origin()), s, r, u))
+        .collect();
+    g.bench(
+        "qb1d_from cv iso, short plane (all hit)",
+        &viewed,
+        |(p, v, s, r, u)| qb1d_from(&iso, p, v, s, *r, &[*u], cv, |_, _, _| true),
     );
     // The shadow-ray set-up a real closure needs: its arguments must be computed.
     g.bench(

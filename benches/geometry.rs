@@ -61,6 +61,16 @@ fn plane_benches(c: &mut Criterion) {
         g.bench(id, xs, |(p, s, r)| p.slab_chord(s, *r));
     }
 
+    // From a viewpoint built outside the timed loop: what a renderer pays per camera
+    // ray once it has built one per plane for its pinhole camera.
+    let viewed: Vec<_> = all
+        .iter()
+        .map(|&(p, s, r)| (p, p.viewpoint(s.origin()), s, r))
+        .collect();
+    g.bench("slab_chord_from (all hit)", &viewed, |(p, v, s, r)| {
+        p.slab_chord_from(v, s, *r)
+    });
+
     g.bench("coordinates", &mixed, |(p, s, _)| p.coordinates(s.origin()));
 
     // The per-primitive cost that the queries above do not pay.

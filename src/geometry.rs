@@ -557,12 +557,16 @@ impl Parallelogram {
     /// range (`r` for the height, ½ for `α`, `β`), it is measured instead from the
     /// middle of the narrowest constraint's crossing (clamped), the coordinates carried
     /// there from the foot along the segment: every coordinate is then within a few
-    /// half-widths of its range wherever the chord is, so its length has relative error
-    /// below `2^10 ε` for any slab thickness and edge length, down to chords shorter
-    /// than the ulp of their own position, where the rounding `δ` of a coordinate at the
-    /// reference (about `ε |o − p|` times its gradient) leaves `ε δ` over the
-    /// half-width. A coordinate that far out and constant along the segment gives
-    /// `None` at once.
+    /// half-widths of its range wherever the chord is, so an end on a face is placed to
+    /// below `2^10 ε` of that constraint's crossing length `2w / |rate|`, plus the
+    /// rounding `δ` of the coordinate at the reference (about `ε |o − p|` times its
+    /// gradient) over its rate. A chord between two faces therefore has its length to
+    /// below `2^10 ε` relative (down to chords shorter than the ulp of their own
+    /// position, where `δ` leaves `ε δ` over the half-width); a chord cut short by the
+    /// segment's end keeps those absolute errors on its face end, large beside its
+    /// length where a steep coordinate (nearly parallel edges) crosses it slowly
+    /// (checked in `tests/quadrature.rs` against each end's conditioning). A coordinate
+    /// that far out and constant along the segment gives `None` at once.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -644,6 +648,77 @@ impl Parallelogram {
         });
         self.slab_chord_at(seg, r, s_ref, coords)
     }
+
+    /// The coordinates `(h, α, β)` of the point `o`, precomputed for the many segments
+    /// that start there (a pinhole camera's rays): see
+    /// [`slab_chord_from`](Self::slab_chord_from).
+    ///
+    /// # Numerics
+    ///
+    /// `(o − p) · (n̂, dual_a, dual_b)`, each rounded to about `ε |o − p|` times its
+    /// gradient, as the foot offsets of [`slab_chord`](Self::slab_chord) are. A
+    /// non-finite `o` gives a viewpoint that no segment matches.
+    #[inline]
+    #[must_use]
+    pub fn viewpoint(&self, o: DVec3) -> Viewpoint {
+        let q = o - self.origin;
+        let (alpha, beta) = (q.dot(self.dual_a), q.dot(self.dual_b));
+        let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
+        Viewpoint {
+            origin: o,
+            coords: [q.dot(self.normal), alpha, beta],
+            // NaN fails the test: such a viewpoint is never used.
+            near: off_plane <= 0.5 * SLAB_REREFERENCE,
+        }
+    }
+
+    /// [`slab_chord`](Self::slab_chord) for a segment that starts at the viewpoint's
+    /// point, with the coordinates there precomputed: per segment three dot products
+    /// (the rates along `w_c`), three reciprocals and the clipping. The same chord as
+    /// `slab_chord` to within the error terms below.
+    ///
+    /// # Numerics
+    ///
+    /// The chord is measured from the segment's origin `o` (`s_ref = 0`) where every
+    /// coordinate there is within 1024 half-widths of its range, the condition under
+    /// which `slab_chord` measures from its foot point: an end on a face carries the
+    /// same terms as there (below `2^10 ε` of the constraint's crossing length, plus
+    /// the coordinate's rounding at `o`, about `ε |o − p|` times its gradient, over its
+    /// rate) and its own rounding in `s`, `ε s`, which the first terms bound up to the
+    /// plane's size (`|∇c| / |rate| ≥ 1` and `s ≤ |o − p|` plus the plane's extent).
+    /// Elsewhere — a camera more than 1024 `r` from the plane, a plane small beside its
+    /// distance, a segment that does not start at `o` exactly, a non-positive `r` —
+    /// this is `slab_chord` itself.
+    #[inline(always)]
+    #[must_use]
+    pub fn slab_chord_from(&self, view: &Viewpoint, seg: &Segment, r: f64) -> Option<SlabChord> {
+        let [h, alpha, beta] = view.coords;
+        let near = view.near && h.abs() <= SLAB_REREFERENCE * r;
+        if !(near && crate::math::is_positive_finite(r) && seg.origin == view.origin) {
+            return self.slab_chord(seg, r);
+        }
+        let along = |at0: f64, grad: DVec3| Affine {
+            at0,
+            rate: seg.dir.dot(grad),
+        };
+        let coords = [
+            along(h, self.normal),
+            along(alpha, self.dual_a),
+            along(beta, self.dual_b),
+        ];
+        self.slab_chord_at(seg, r, 0.0, coords)
+    }
+}
+
+/// A parallelogram's coordinates `(h, α, β)` at one point, for
+/// [`Parallelogram::slab_chord_from`]; from [`Parallelogram::viewpoint`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Viewpoint {
+    origin: DVec3,
+    coords: [f64; 3],
+    /// Whether `α` and `β` there are within 1024 half-widths of `[0, 1]` (the height
+    /// is tested per query, against its `r`).
+    near: bool,
 }
 
 /// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
@@ -1322,6 +1397,69 @@ mod tests {
         let b = DVec3::new(1.0, tilt, 0.0);
         let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, b).unwrap();
         assert!((plane.area() - tilt).abs() < 1e-16 * 10.0);
+    }
+
+    /// `slab_chord_from` is `slab_chord` itself, bit for bit, where it must not use
+    /// its viewpoint: another origin, a camera beyond 1024 `r` of the plane or 512
+    /// plane widths off it; `None` for a bad `r` either way. On the unit square seen
+    /// from `(0.25, 0.5, 1)` along `−z` (exact in binary) both give `[1 − r, 1 + r]`.
+    #[test]
+    fn slab_chord_from_falls_back_where_its_viewpoint_cannot_serve() {
+        let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+        let o = DVec3::new(0.25, 0.5, 1.0);
+        let seg = Segment::new(o, DVec3::NEG_Z, 0.0, 4.0).unwrap();
+        let r = 0.125;
+        let near = plane.slab_chord_from(&plane.viewpoint(o), &seg, r).unwrap();
+        assert_eq!((near.chord.s_minus, near.chord.s_plus), (0.875, 1.125));
+        assert_eq!(near.chord, plane.slab_chord(&seg, r).unwrap().chord);
+        let tilted = DVec3::new(0.3, 0.1, -1.0).normalize();
+        let far_side = DVec3::new(900.0, 0.5, 1.0);
+        let to_plane = (DVec3::new(0.5, 0.5, 0.0) - far_side).normalize();
+        assert!(
+            plane
+                .slab_chord(&Segment::new(far_side, to_plane, 0.0, 1000.0).unwrap(), r)
+                .is_some()
+        );
+        let cases = [
+            (DVec3::new(0.25, 0.5, 1.5), seg),
+            (
+                o * 200.0,
+                Segment::new(o * 200.0, DVec3::NEG_Z, 0.0, 400.0).unwrap(),
+            ),
+            (o, Segment::new(o, tilted, 0.0, 4.0).unwrap()),
+            (
+                far_side,
+                Segment::new(far_side, to_plane, 0.0, 1000.0).unwrap(),
+            ),
+        ];
+        for (view_at, seg) in cases {
+            let view = plane.viewpoint(view_at);
+            let want = plane.slab_chord(&seg, r);
+            if view_at == seg.origin && view_at.x < 1.0 {
+                // Near and matching: the viewpoint is used, the chords agree closely.
+                let (a, b) = (
+                    want.unwrap().chord,
+                    plane.slab_chord_from(&view, &seg, r).unwrap().chord,
+                );
+                assert!(
+                    (a.s_minus - b.s_minus).abs() < 1e-15 && (a.s_plus - b.s_plus).abs() < 1e-15
+                );
+            } else {
+                assert_eq!(
+                    plane.slab_chord_from(&view, &seg, r),
+                    want,
+                    "from {view_at}"
+                );
+            }
+            for bad in [0.0, -r, f64::NAN, f64::INFINITY] {
+                assert_eq!(plane.slab_chord_from(&view, &seg, bad), None);
+            }
+        }
+        let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0));
+        assert_eq!(
+            plane.slab_chord_from(&nan, &seg, r),
+            plane.slab_chord(&seg, r)
+        );
     }
 
     #[test]

@@ -467,6 +467,9 @@ proptest! {
         let seg = Segment::new(o, w, s_min, s_max).unwrap();
         let got = plane.slab_chord(&seg, r);
         check_chord(&region, &seg, got.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0 * d], "slab_chord")?;
+        // The same chord from the segment's origin as a precomputed viewpoint.
+        let viewed = plane.slab_chord_from(&plane.viewpoint(o), &seg, r);
+        check_chord(&region, &seg, viewed.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0 * d], "slab_chord_from")?;
         if let Some(sc) = got {
             let s = sc.chord.lerp(0.5);
             let want = region.coords(seg.at(s));
@@ -503,11 +506,13 @@ proptest! {
         let x0 = p + a * coords.0 + b * coords.1 + DVec3::Z * (height * r);
         let o = x0 - w * t0;
         let seg = Segment::new(o, w, 0.0, t0 + fwd).unwrap();
-        let got = plane.slab_chord(&seg, r);
-        if height.abs() > 1.0 {
-            prop_assert!(got.is_none(), "parallel ray outside the slab (h = {} r) got {got:?}", bits(height));
+        let viewed = plane.slab_chord_from(&plane.viewpoint(o), &seg, r);
+        for (got, name) in [(plane.slab_chord(&seg, r), "slab_chord parallel"), (viewed, "slab_chord_from parallel")] {
+            if height.abs() > 1.0 {
+                prop_assert!(got.is_none(), "{name}: ray outside the slab (h = {} r) got {got:?}", bits(height));
+            }
+            check_chord(&region, &seg, got.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0], name)?;
         }
-        check_chord(&region, &seg, got.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0], "slab_chord parallel")?;
     }
 
     /// Parallelepipeds: random edges, the third edge nearly coplanar with the first two

@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::{Contribution, Edge, Medium, at_point};
 use crate::control_variate::{ChordSampling, estimate_value};
-use crate::geometry::{Affine, Parallelogram, Segment};
+use crate::geometry::{Affine, Parallelogram, Segment, SlabChord, Viewpoint};
 use crate::math;
 use crate::phase::Phase;
 
@@ -86,7 +86,9 @@ impl EdgeDepths for ShortEdges {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhotonPlane<D: EdgeDepths = AnyEdges> {
     frame: Parallelogram,
-    weight: f64,
+    /// `Φ |a| |b| / |a × b|`: the weight over the area Jacobian, the product both
+    /// estimators multiply by, formed once.
+    weight_per_jacobian: f64,
     depth: D,
 }
 
@@ -124,10 +126,15 @@ impl<D: EdgeDepths> PhotonPlane<D> {
         }
         let depth = D::from_depths([a.decay * a.length, b.decay * b.length])?;
         let frame = Parallelogram::new(origin, a.vector(), b.vector())?;
-        Some(Self {
+        let plane = Self {
             frame,
-            weight,
+            weight_per_jacobian: 0.0,
             depth,
+        };
+        let weight_per_jacobian = weight * plane.inv_area_jacobian();
+        weight_per_jacobian.is_finite().then_some(Self {
+            weight_per_jacobian,
+            ..plane
         })
     }
 
@@ -152,11 +159,11 @@ impl<D: EdgeDepths> PhotonPlane<D> {
         Edge::from_vector_depth(self.frame.edge_b(), self.depth.depths()[1])
     }
 
-    /// The weight `Φ`.
+    /// The weight `Φ` (recovered from the stored `Φ / |w_a × w_b|`, to an ulp or two).
     #[inline]
     #[must_use]
     pub fn weight(&self) -> f64 {
-        self.weight
+        self.weight_per_jacobian * self.area_jacobian()
     }
 
     /// The Q-B1D Jacobian `|w_a × w_b| = |a × b| / (|a| |b|)`, from the frame's dual
@@ -233,7 +240,8 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let hit = plane.frame.hit(seg)?;
-    let jacobian = plane.ray_jacobian(seg.dir());
+    let w_c_dot_n = seg.dir().dot(plane.frame.normal());
+    let jacobian = plane.area_jacobian() * w_c_dot_n.abs();
     let (o, w, t) = plane.shadow_ray(hit.alpha, hit.beta);
     if !visible(o, w, t) {
         return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
@@ -242,7 +250,8 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
     let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
     let throughput =
         math::exp(-(medium.sigma_t() * hit.s + plane.edge_exponent(hit.alpha, hit.beta)));
-    let value = sigma_s * sigma_s * phase * throughput * plane.weight / jacobian;
+    let value =
+        sigma_s * sigma_s * phase * throughput * plane.weight_per_jacobian / w_c_dot_n.abs();
     Contribution::finite(value, at_point(hit.s), jacobian, 1)
 }
 
@@ -268,9 +277,49 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
     r: f64,
     u: &[f64],
     sampling: ChordSampling,
-    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+    visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let slab = plane.frame.slab_chord(seg, r)?;
+    qb1d_on(medium, plane, slab, seg, r, u, sampling, visible)
+}
+
+/// [`qb1d`] for a segment from a point whose plane coordinates are precomputed
+/// ([`Parallelogram::viewpoint`], once per plane for all of a pinhole camera's rays):
+/// the chord from [`Parallelogram::slab_chord_from`], the rest as `qb1d`.
+///
+/// # Numerics
+///
+/// As [`qb1d`]; the chord has `slab_chord`'s accuracy (it is `slab_chord`'s own
+/// wherever the viewpoint cannot give it as accurately, or `seg` does not start there).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn qb1d_from<P: Phase, D: EdgeDepths>(
+    medium: &Medium<P>,
+    plane: &PhotonPlane<D>,
+    view: &Viewpoint,
+    seg: &Segment,
+    r: f64,
+    u: &[f64],
+    sampling: ChordSampling,
+    visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
+    let slab = plane.frame.slab_chord_from(view, seg, r)?;
+    qb1d_on(medium, plane, slab, seg, r, u, sampling, visible)
+}
+
+/// Q-B1D on the segment's slab chord `slab`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn qb1d_on<P: Phase, D: EdgeDepths>(
+    medium: &Medium<P>,
+    plane: &PhotonPlane<D>,
+    slab: SlabChord,
+    seg: &Segment,
+    r: f64,
+    u: &[f64],
+    sampling: ChordSampling,
+    mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
+) -> Option<Contribution> {
     // Integrate in the local parameter σ = s − s_ref: the chord's length keeps full
     // relative accuracy however far the camera is.
     let (alpha, beta, local) = (slab.local_alpha, slab.local_beta, slab.local);
@@ -290,9 +339,8 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
     )?;
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
-    let inv_jacobian = plane.inv_area_jacobian();
-    let value = sigma_s * sigma_s * phase * plane.weight * integral * inv_jacobian / (2.0 * r);
-    Contribution::finite(value, slab.chord, 1.0 / inv_jacobian, u.len() as u32)
+    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral / (2.0 * r);
+    Contribution::finite(value, slab.chord, plane.area_jacobian(), u.len() as u32)
 }
 
 #[cfg(test)]
@@ -348,6 +396,18 @@ mod tests {
                 qb1d(&hg, &any, &seg, 0.02, &u, cv, vis)
             );
             assert_eq!(qb0d(&iso, &short, &seg, vis), qb0d(&iso, &any, &seg, vis));
+            // From a viewpoint at the segment's origin: the same value to the chords'
+            // rounding (these chords are well conditioned: 1e-9 is ample and still
+            // catches any wrong end).
+            let view = short.frame().viewpoint(seg.origin());
+            let from = qb1d_from(&iso, &short, &view, &seg, 0.02, &u, cv, vis);
+            assert_eq!(from.is_some(), got.is_some());
+            if let (Some(a), Some(b)) = (got, from) {
+                assert!(
+                    (a.value - b.value).abs() <= 1e-9 * a.value.abs(),
+                    "{a:?} vs {b:?}"
+                );
+            }
             assert_eq!(short.edge_a(), any.edge_a());
             hits += usize::from(got.is_some());
         }
