@@ -11,7 +11,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::DVec3;
 use photon_kernels::control_variate::ChordSampling;
-use photon_kernels::estimator::{Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d, vb, vp0d};
+use photon_kernels::estimator::{
+    Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d_from, vb, vp0d,
+};
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
 use photon_kernels::phase::{Isotropic, Phase};
@@ -821,23 +823,30 @@ fn volume<P: Phase + Send + Sync>(
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
         let info = &prims.plane_info;
-        prims
-            .planes
-            .for_each_candidate_batch(tile, segs, |i, q, k| {
+        // The segments of a tile start at the camera: each plane's coordinates of it
+        // are formed once per tile (`slab_chord_from` checks the origin per segment).
+        let camera = segs.first().map_or(DVec3::ZERO, |s| s.origin());
+        prims.planes.for_each_candidate_prepared(
+            tile,
+            segs,
+            |q| blurred.then(|| q.frame().viewpoint(camera)),
+            |i, q, view, k| {
                 evals += 1;
                 let group = info.group(i);
                 let visible = shadow_test(scene, info.blockers(i), &mut rays, &mut skipped);
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
-                let c = if blurred {
-                    let u = [rngs[batch.pixel[k]].uniform()];
-                    qb1d(kmedium, q, &segs[k], r, &u, sampling, visible)
-                } else {
-                    qb0d(kmedium, q, &segs[k], visible)
+                let c = match view {
+                    Some(view) => {
+                        let u = [rngs[batch.pixel[k]].uniform()];
+                        qb1d_from(kmedium, q, view, &segs[k], r, &u, sampling, visible)
+                    }
+                    None => qb0d(kmedium, q, &segs[k], visible),
                 };
                 if let Some(c) = c {
                     out[k] += group.chroma * c.value;
                 }
-            });
+            },
+        );
     }
     match settings.estimator {
         Estimator::Vb => prims

@@ -71,17 +71,32 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         segs: &[photon_kernels::geometry::Segment],
         mut f: impl FnMut(u32, &T, usize),
     ) {
+        self.for_each_candidate_prepared(tile, segs, |_| (), |i, prim, _, k| f(i, prim, k));
+    }
+
+    /// [`for_each_candidate_batch`](Self::for_each_candidate_batch) with
+    /// `prepare(prim)` formed once per primitive of a tile (what all its segments
+    /// share, such as the primitive's coordinates of the camera) and passed to
+    /// `f(i, prim, &prepared, k)`; without a tile, once per candidate.
+    pub fn for_each_candidate_prepared<C>(
+        &self,
+        tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
+        segs: &[photon_kernels::geometry::Segment],
+        mut prepare: impl FnMut(&T) -> C,
+        mut f: impl FnMut(u32, &T, &C, usize),
+    ) {
         match (tile, self.grid.get()) {
             (Some((t, pixels)), Some(grid)) => {
                 let (ids, masks) = grid.tile(t);
                 for (&i, &mask) in ids.iter().zip(masks) {
                     let prim = &self.items[i as usize];
+                    let shared = prepare(prim);
                     let mut m = mask;
                     while m != 0 {
                         let (first, end) = pixels[m.trailing_zeros() as usize];
                         m &= m - 1;
                         for k in first..end {
-                            f(i, prim, k as usize);
+                            f(i, prim, &shared, k as usize);
                         }
                     }
                 }
@@ -89,7 +104,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
             _ => {
                 for (k, seg) in segs.iter().enumerate() {
                     self.for_each_on_ray(seg.origin(), seg.dir(), seg.s_max(), |i, prim| {
-                        f(i, prim, k);
+                        f(i, prim, &prepare(prim), k);
                     });
                 }
             }
