@@ -113,12 +113,12 @@ fn plane_benches(c: &mut Criterion) {
     // From a viewpoint per plane built outside the timed loop (a pinhole camera's).
     let viewed: Vec<_> = short
         .iter()
-        .map(|&(p, s, r, u)| (p, p.frame().viewpoint(s.origin()), s, r, u))
+        .map(|(p, s, r, u)| (p.view_from(s.origin()), s, r, u))
         .collect();
     g.bench(
         "qb1d_from cv iso, short plane (all hit)",
         &viewed,
-        |(p, v, s, r, u)| qb1d_from(&iso, p, v, s, *r, &[*u], cv, |_, _, _| true),
+        |(v, s, r, u)| qb1d_from(&iso, v, s, **r, &[**u], cv, |_, _, _| true),
     );
     // The shadow-ray set-up a real closure needs: its arguments must be computed.
     g.bench(

@@ -41,7 +41,7 @@ mod volumes;
 #[cfg(feature = "beams")]
 pub use beams::{PhotonBeam, bb1d};
 #[cfg(feature = "planes")]
-pub use planes::{AnyEdges, EdgeDepths, PhotonPlane, ShortEdges, qb0d, qb1d, qb1d_from};
+pub use planes::{AnyEdges, EdgeDepths, PhotonPlane, PlaneView, ShortEdges, qb0d, qb1d, qb1d_from};
 #[cfg(feature = "points")]
 pub use points::{PhotonPoint, pb2d, pb3d, pp3d};
 #[cfg(feature = "volumes")]

@@ -196,21 +196,33 @@ impl<D: EdgeDepths> PhotonPlane<D> {
         self.area_jacobian() * w_c.dot(self.frame.normal()).abs()
     }
 
-    /// The unit direction `w_b` of the second edge.
-    #[inline]
-    fn dir_b(&self) -> DVec3 {
-        self.frame.edge_b().normalize()
+    /// What the estimators form from the frame alone (the compiler drops what a query
+    /// does not use): per query in [`qb0d`] and [`qb1d`], once per viewpoint in
+    /// [`PlaneView`].
+    #[inline(always)]
+    fn edge_frame(&self) -> EdgeFrame {
+        let b = self.frame.edge_b();
+        let len_b = b.length();
+        EdgeFrame {
+            edge_a: self.frame.edge_a(),
+            // One division, not three: the direction is unit to an ulp either way.
+            dir_b: b * (1.0 / len_b),
+            len_b,
+            area_jacobian: self.area_jacobian(),
+        }
     }
 
-    /// The visibility query for the plane point `(α, β)`: from its point on edge `a`
-    /// along `w_b` for `β t_b`.
+    /// The plane seen from the point `o`: what every camera segment starting there
+    /// shares, formed once, for [`qb1d_from`] (a pinhole camera forms one per plane
+    /// and reuses it for all its rays).
     #[inline]
-    fn shadow_ray(&self, alpha: f64, beta: f64) -> (DVec3, DVec3, f64) {
-        let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
-        let (a, b) = (self.frame.edge_a(), self.frame.edge_b());
-        let len_b = b.length();
-        let on_a = self.frame.origin() + a * alpha;
-        (on_a, b / len_b, beta * len_b)
+    #[must_use]
+    pub fn view_from(&self, o: DVec3) -> PlaneView<'_, D> {
+        PlaneView {
+            plane: self,
+            view: self.frame.viewpoint(o),
+            edges: self.edge_frame(),
+        }
     }
 
     /// The exponent of the edges' distance throughput ([`EdgeDepths::exponent`]).
@@ -240,14 +252,15 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let hit = plane.frame.hit(seg)?;
+    let edges = plane.edge_frame();
     let w_c_dot_n = seg.dir().dot(plane.frame.normal());
-    let jacobian = plane.area_jacobian() * w_c_dot_n.abs();
-    let (o, w, t) = plane.shadow_ray(hit.alpha, hit.beta);
+    let jacobian = edges.area_jacobian * w_c_dot_n.abs();
+    let (o, w, t) = edges.shadow_ray(plane.frame.origin(), hit.alpha, hit.beta);
     if !visible(o, w, t) {
         return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
     }
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
+    let phase = medium.camera_phase(edges.dir_b, seg.dir())?;
     let throughput =
         math::exp(-(medium.sigma_t() * hit.s + plane.edge_exponent(hit.alpha, hit.beta)));
     let value =
@@ -280,31 +293,80 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let slab = plane.frame.slab_chord(seg, r)?;
-    qb1d_on(medium, plane, slab, seg, r, u, sampling, visible)
+    qb1d_on(
+        medium,
+        plane,
+        plane.edge_frame(),
+        slab,
+        seg,
+        r,
+        u,
+        sampling,
+        visible,
+    )
 }
 
-/// [`qb1d`] for a segment from a point whose plane coordinates are precomputed
-/// ([`Parallelogram::viewpoint`], once per plane for all of a pinhole camera's rays):
-/// the chord from [`Parallelogram::slab_chord_from`], the rest as `qb1d`.
+/// The plane's edge vectors and Jacobian as the estimators use them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct EdgeFrame {
+    edge_a: DVec3,
+    dir_b: DVec3,
+    len_b: f64,
+    area_jacobian: f64,
+}
+
+impl EdgeFrame {
+    /// The visibility query for the plane point `(α, β)` of the plane with corner
+    /// `origin`: from its point on edge `a` along `w_b` for `β t_b`.
+    #[inline(always)]
+    fn shadow_ray(&self, origin: DVec3, alpha: f64, beta: f64) -> (DVec3, DVec3, f64) {
+        let (alpha, beta) = (alpha.clamp(0.0, 1.0), beta.clamp(0.0, 1.0));
+        (origin + self.edge_a * alpha, self.dir_b, beta * self.len_b)
+    }
+}
+
+/// A photon plane seen from one point ([`PhotonPlane::view_from`]): its coordinates of
+/// the point ([`Viewpoint`]) and its edge frame, formed once for the camera segments
+/// that start there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneView<'a, D: EdgeDepths = AnyEdges> {
+    plane: &'a PhotonPlane<D>,
+    view: Viewpoint,
+    edges: EdgeFrame,
+}
+
+impl<D: EdgeDepths> PlaneView<'_, D> {
+    /// The plane.
+    #[inline]
+    #[must_use]
+    pub fn plane(&self) -> &PhotonPlane<D> {
+        self.plane
+    }
+}
+
+/// [`qb1d`] for a segment from the point a plane is viewed from
+/// ([`PhotonPlane::view_from`]): the chord from [`Parallelogram::slab_chord_from`],
+/// the edge frame from the view, the rest as `qb1d`.
 ///
 /// # Numerics
 ///
 /// As [`qb1d`]; the chord has `slab_chord`'s accuracy (it is `slab_chord`'s own
 /// wherever the viewpoint cannot give it as accurately, or `seg` does not start there).
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub fn qb1d_from<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
-    plane: &PhotonPlane<D>,
-    view: &Viewpoint,
+    view: &PlaneView<'_, D>,
     seg: &Segment,
     r: f64,
     u: &[f64],
     sampling: ChordSampling,
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
-    let slab = plane.frame.slab_chord_from(view, seg, r)?;
-    qb1d_on(medium, plane, slab, seg, r, u, sampling, visible)
+    let plane = view.plane;
+    let slab = plane.frame.slab_chord_from(&view.view, seg, r)?;
+    qb1d_on(
+        medium, plane, view.edges, slab, seg, r, u, sampling, visible,
+    )
 }
 
 /// Q-B1D on the segment's slab chord `slab`.
@@ -313,7 +375,9 @@ pub fn qb1d_from<P: Phase, D: EdgeDepths>(
 fn qb1d_on<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
     plane: &PhotonPlane<D>,
+    edges: EdgeFrame,
     slab: SlabChord,
+
     seg: &Segment,
     r: f64,
     u: &[f64],
@@ -323,6 +387,7 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     // Integrate in the local parameter σ = s − s_ref: the chord's length keeps full
     // relative accuracy however far the camera is.
     let (alpha, beta, local) = (slab.local_alpha, slab.local_beta, slab.local);
+    let origin = plane.frame.origin();
     let exponent = Affine {
         at0: medium.sigma_t() * local.s_ref + plane.edge_exponent(alpha.at0, beta.at0),
         rate: medium.sigma_t() + plane.edge_exponent(alpha.rate, beta.rate),
@@ -332,15 +397,15 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
         local.span,
         u,
         |sigma| {
-            let (o, w, t) = plane.shadow_ray(alpha.at(sigma), beta.at(sigma));
+            let (o, w, t) = edges.shadow_ray(origin, alpha.at(sigma), beta.at(sigma));
             visible(o, w, t)
         },
         sampling,
     )?;
     let sigma_s = medium.sigma_s();
-    let phase = medium.camera_phase(plane.dir_b(), seg.dir())?;
+    let phase = medium.camera_phase(edges.dir_b, seg.dir())?;
     let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral / (2.0 * r);
-    Contribution::finite(value, slab.chord, plane.area_jacobian(), u.len() as u32)
+    Contribution::finite(value, slab.chord, edges.area_jacobian, u.len() as u32)
 }
 
 #[cfg(test)]
@@ -399,8 +464,15 @@ mod tests {
             // From a viewpoint at the segment's origin: the same value to the chords'
             // rounding (these chords are well conditioned: 1e-9 is ample and still
             // catches any wrong end).
-            let view = short.frame().viewpoint(seg.origin());
-            let from = qb1d_from(&iso, &short, &view, &seg, 0.02, &u, cv, vis);
+            let from = qb1d_from(
+                &iso,
+                &short.view_from(seg.origin()),
+                &seg,
+                0.02,
+                &u,
+                cv,
+                vis,
+            );
             assert_eq!(from.is_some(), got.is_some());
             if let (Some(a), Some(b)) = (got, from) {
                 assert!(

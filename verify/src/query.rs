@@ -78,12 +78,12 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// `prepare(prim)` formed once per primitive of a tile (what all its segments
     /// share, such as the primitive's coordinates of the camera) and passed to
     /// `f(i, prim, &prepared, k)`; without a tile, once per candidate.
-    pub fn for_each_candidate_prepared<C>(
-        &self,
+    pub fn for_each_candidate_prepared<'s, C>(
+        &'s self,
         tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
         segs: &[photon_kernels::geometry::Segment],
-        mut prepare: impl FnMut(&T) -> C,
-        mut f: impl FnMut(u32, &T, &C, usize),
+        mut prepare: impl FnMut(&'s T) -> C,
+        mut f: impl FnMut(u32, &'s T, &C, usize),
     ) {
         match (tile, self.grid.get()) {
             (Some((t, pixels)), Some(grid)) => {
@@ -113,12 +113,12 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
 
     /// Calls `f` for every primitive whose box the ray `origin + s dir`, `s ∈ [0,
     /// s_max]`, may cross (a superset: the kernel decides).
-    pub fn for_each_on_ray(
-        &self,
+    pub fn for_each_on_ray<'s>(
+        &'s self,
         origin: DVec3,
         dir: DVec3,
         s_max: f64,
-        mut f: impl FnMut(u32, &T),
+        mut f: impl FnMut(u32, &'s T),
     ) {
         let Some((_, bvh)) = &self.bvh else { return };
         bvh.ray_traverse_anyhit(culling_ray(origin, dir, s_max), |_, id| {
