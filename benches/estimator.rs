@@ -113,12 +113,12 @@ fn plane_benches(c: &mut Criterion) {
     // From a viewpoint per plane built outside the timed loop (a pinhole camera's).
     let viewed: Vec<_> = short
         .iter()
-        .map(|(p, s, r, u)| (p.view_from(s.origin()), s, r, u))
+        .map(|(p, s, r, u)| (p.view_from(s.origin(), *r), s, u))
         .collect();
     g.bench(
         "qb1d_from cv iso, short plane (all hit)",
         &viewed,
-        |(v, s, r, u)| qb1d_from(&iso, v, s, **r, &[**u], cv, |_, _, _| true),
+        |(v, s, u)| qb1d_from(&iso, v, s, &[**u], cv, |_, _, _| true),
     );
     // The shadow-ray set-up a real closure needs: its arguments must be computed.
     g.bench(

@@ -649,31 +649,34 @@ impl Parallelogram {
         self.slab_chord_at(seg, r, s_ref, coords)
     }
 
-    /// The coordinates `(h, α, β)` of the point `o`, precomputed for the many segments
-    /// that start there (a pinhole camera's rays): see
-    /// [`slab_chord_from`](Self::slab_chord_from).
+    /// The slab of half-width `r` seen from the point `o`: the coordinates `(h, α, β)`
+    /// of `o`, precomputed for the many segments that start there (a pinhole camera's
+    /// rays), and whether [`slab_chord_from`](Self::slab_chord_from) may use them.
     ///
     /// # Numerics
     ///
     /// `(o − p) · (n̂, dual_a, dual_b)`, each rounded to about `ε |o − p|` times its
     /// gradient, as the foot offsets of [`slab_chord`](Self::slab_chord) are. A
-    /// non-finite `o` gives a viewpoint that no segment matches.
+    /// non-finite `o` or an `r` that is not positive and finite gives a viewpoint
+    /// that is never used.
     #[inline]
     #[must_use]
-    pub fn viewpoint(&self, o: DVec3) -> Viewpoint {
+    pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint {
         let q = o - self.origin;
-        let (alpha, beta) = (q.dot(self.dual_a), q.dot(self.dual_b));
+        let [h, alpha, beta] = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
         let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
+        // The condition under which `slab_chord` measures from its foot; NaN fails it.
+        let near = off_plane <= 0.5 * SLAB_REREFERENCE && h.abs() <= SLAB_REREFERENCE * r;
         Viewpoint {
             origin: o,
-            coords: [q.dot(self.normal), alpha, beta],
-            // NaN fails the test: such a viewpoint is never used.
-            near: off_plane <= 0.5 * SLAB_REREFERENCE,
+            coords: [h, alpha, beta],
+            r,
+            near: near && crate::math::is_positive_finite(r),
         }
     }
 
-    /// [`slab_chord`](Self::slab_chord) for a segment that starts at the viewpoint's
-    /// point, with the coordinates there precomputed: per segment three dot products
+    /// [`slab_chord`](Self::slab_chord) (with the viewpoint's `r`) for a segment that
+    /// starts at the viewpoint's point, with the coordinates there precomputed: per segment three dot products
     /// (the rates along `w_c`), three reciprocals and the clipping. The same chord as
     /// `slab_chord` to within the error terms below.
     ///
@@ -691,10 +694,9 @@ impl Parallelogram {
     /// this is `slab_chord` itself.
     #[inline(always)]
     #[must_use]
-    pub fn slab_chord_from(&self, view: &Viewpoint, seg: &Segment, r: f64) -> Option<SlabChord> {
-        let [h, alpha, beta] = view.coords;
-        let near = view.near && h.abs() <= SLAB_REREFERENCE * r;
-        if !(near && crate::math::is_positive_finite(r) && seg.origin == view.origin) {
+    pub fn slab_chord_from(&self, view: &Viewpoint, seg: &Segment) -> Option<SlabChord> {
+        let ([h, alpha, beta], r) = (view.coords, view.r);
+        if !(view.near && seg.origin == view.origin) {
             return self.slab_chord(seg, r);
         }
         let along = |at0: f64, grad: DVec3| Affine {
@@ -710,14 +712,15 @@ impl Parallelogram {
     }
 }
 
-/// A parallelogram's coordinates `(h, α, β)` at one point, for
-/// [`Parallelogram::slab_chord_from`]; from [`Parallelogram::viewpoint`].
+/// A parallelogram's coordinates `(h, α, β)` at one point and the slab's half-width,
+/// for [`Parallelogram::slab_chord_from`]; from [`Parallelogram::viewpoint`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Viewpoint {
     origin: DVec3,
     coords: [f64; 3],
-    /// Whether `α` and `β` there are within 1024 half-widths of `[0, 1]` (the height
-    /// is tested per query, against its `r`).
+    r: f64,
+    /// Whether every coordinate there is within 1024 half-widths of its range (and
+    /// `r` is positive and finite).
     near: bool,
 }
 
@@ -1409,7 +1412,7 @@ mod tests {
         let o = DVec3::new(0.25, 0.5, 1.0);
         let seg = Segment::new(o, DVec3::NEG_Z, 0.0, 4.0).unwrap();
         let r = 0.125;
-        let near = plane.slab_chord_from(&plane.viewpoint(o), &seg, r).unwrap();
+        let near = plane.slab_chord_from(&plane.viewpoint(o, r), &seg).unwrap();
         assert_eq!((near.chord.s_minus, near.chord.s_plus), (0.875, 1.125));
         assert_eq!(near.chord, plane.slab_chord(&seg, r).unwrap().chord);
         let tilted = DVec3::new(0.3, 0.1, -1.0).normalize();
@@ -1433,33 +1436,29 @@ mod tests {
             ),
         ];
         for (view_at, seg) in cases {
-            let view = plane.viewpoint(view_at);
+            let view = plane.viewpoint(view_at, r);
             let want = plane.slab_chord(&seg, r);
             if view_at == seg.origin && view_at.x < 1.0 {
                 // Near and matching: the viewpoint is used, the chords agree closely.
                 let (a, b) = (
                     want.unwrap().chord,
-                    plane.slab_chord_from(&view, &seg, r).unwrap().chord,
+                    plane.slab_chord_from(&view, &seg).unwrap().chord,
                 );
                 assert!(
                     (a.s_minus - b.s_minus).abs() < 1e-15 && (a.s_plus - b.s_plus).abs() < 1e-15
                 );
             } else {
-                assert_eq!(
-                    plane.slab_chord_from(&view, &seg, r),
-                    want,
-                    "from {view_at}"
-                );
+                assert_eq!(plane.slab_chord_from(&view, &seg), want, "from {view_at}");
             }
             for bad in [0.0, -r, f64::NAN, f64::INFINITY] {
-                assert_eq!(plane.slab_chord_from(&view, &seg, bad), None);
+                assert_eq!(
+                    plane.slab_chord_from(&plane.viewpoint(view_at, bad), &seg),
+                    None
+                );
             }
         }
-        let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0));
-        assert_eq!(
-            plane.slab_chord_from(&nan, &seg, r),
-            plane.slab_chord(&seg, r)
-        );
+        let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0), r);
+        assert_eq!(plane.slab_chord_from(&nan, &seg), plane.slab_chord(&seg, r));
     }
 
     #[test]

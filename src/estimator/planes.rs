@@ -212,16 +212,17 @@ impl<D: EdgeDepths> PhotonPlane<D> {
         }
     }
 
-    /// The plane seen from the point `o`: what every camera segment starting there
-    /// shares, formed once, for [`qb1d_from`] (a pinhole camera forms one per plane
-    /// and reuses it for all its rays).
+    /// The plane blurred by `r` seen from the point `o`: what every camera segment
+    /// starting there shares, formed once, for [`qb1d_from`] (a pinhole camera forms
+    /// one per plane and reuses it for all its rays).
     #[inline]
     #[must_use]
-    pub fn view_from(&self, o: DVec3) -> PlaneView<'_, D> {
+    pub fn view_from(&self, o: DVec3, r: f64) -> PlaneView<'_, D> {
         PlaneView {
             plane: self,
-            view: self.frame.viewpoint(o),
+            view: self.frame.viewpoint(o, r),
             edges: self.edge_frame(),
+            inv_width: 0.5 / r,
         }
     }
 
@@ -293,13 +294,14 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let slab = plane.frame.slab_chord(seg, r)?;
+    let edges = plane.edge_frame();
     qb1d_on(
         medium,
         plane,
-        plane.edge_frame(),
+        edges,
         slab,
         seg,
-        r,
+        0.5 / r,
         u,
         sampling,
         visible,
@@ -325,14 +327,15 @@ impl EdgeFrame {
     }
 }
 
-/// A photon plane seen from one point ([`PhotonPlane::view_from`]): its coordinates of
-/// the point ([`Viewpoint`]) and its edge frame, formed once for the camera segments
-/// that start there.
+/// A photon plane blurred by `r` seen from one point ([`PhotonPlane::view_from`]): its
+/// coordinates of the point ([`Viewpoint`]), its edge frame and `1 / 2r`, formed once
+/// for the camera segments that start there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlaneView<'a, D: EdgeDepths = AnyEdges> {
     plane: &'a PhotonPlane<D>,
     view: Viewpoint,
     edges: EdgeFrame,
+    inv_width: f64,
 }
 
 impl<D: EdgeDepths> PlaneView<'_, D> {
@@ -357,15 +360,15 @@ pub fn qb1d_from<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
     view: &PlaneView<'_, D>,
     seg: &Segment,
-    r: f64,
     u: &[f64],
     sampling: ChordSampling,
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let plane = view.plane;
-    let slab = plane.frame.slab_chord_from(&view.view, seg, r)?;
+    let slab = plane.frame.slab_chord_from(&view.view, seg)?;
+    let (edges, inv_width) = (view.edges, view.inv_width);
     qb1d_on(
-        medium, plane, view.edges, slab, seg, r, u, sampling, visible,
+        medium, plane, edges, slab, seg, inv_width, u, sampling, visible,
     )
 }
 
@@ -377,9 +380,8 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     plane: &PhotonPlane<D>,
     edges: EdgeFrame,
     slab: SlabChord,
-
     seg: &Segment,
-    r: f64,
+    inv_width: f64,
     u: &[f64],
     sampling: ChordSampling,
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
@@ -404,7 +406,7 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     )?;
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(edges.dir_b, seg.dir())?;
-    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral / (2.0 * r);
+    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral * inv_width;
     Contribution::finite(value, slab.chord, edges.area_jacobian, u.len() as u32)
 }
 
@@ -466,9 +468,8 @@ mod tests {
             // catches any wrong end).
             let from = qb1d_from(
                 &iso,
-                &short.view_from(seg.origin()),
+                &short.view_from(seg.origin(), 0.02),
                 &seg,
-                0.02,
                 &u,
                 cv,
                 vis,

@@ -829,7 +829,7 @@ fn volume<P: Phase + Send + Sync>(
         prims.planes.for_each_candidate_prepared(
             tile,
             segs,
-            |q| blurred.then(|| q.view_from(camera)),
+            |q| blurred.then(|| q.view_from(camera, r)),
             |i, q, view, k| {
                 evals += 1;
                 let group = info.group(i);
@@ -838,7 +838,7 @@ fn volume<P: Phase + Send + Sync>(
                 let c = match view {
                     Some(view) => {
                         let u = [rngs[batch.pixel[k]].uniform()];
-                        qb1d_from(kmedium, view, &segs[k], r, &u, sampling, visible)
+                        qb1d_from(kmedium, view, &segs[k], &u, sampling, visible)
                     }
                     None => qb0d(kmedium, q, &segs[k], visible),
                 };
