@@ -823,27 +823,30 @@ fn volume<P: Phase + Send + Sync>(
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
         let info = &prims.plane_info;
-        // The segments of a tile start at the camera: each plane's coordinates of it
-        // are formed once per tile (`slab_chord_from` checks the origin per segment).
+        // The segments of a tile start at the camera: each plane's view of it (for
+        // qb1d), colour and blockers are formed once per tile (`slab_chord_from` checks
+        // the origin per segment).
         let camera = segs.first().map_or(DVec3::ZERO, |s| s.origin());
         prims.planes.for_each_candidate_prepared(
             tile,
             segs,
-            |q| blurred.then(|| q.view_from(camera, r)),
-            |i, q, view, k| {
+            |i, q| {
+                let view = blurred.then(|| q.view_from(camera, r));
+                (view, info.group(i).chroma, info.blockers(i))
+            },
+            |_, q, &(view, chroma, blockers), k| {
                 evals += 1;
-                let group = info.group(i);
-                let visible = shadow_test(scene, info.blockers(i), &mut rays, &mut skipped);
-                // The kernel weight is the grey part of the power, the group's chroma the rest.
+                let visible = shadow_test(scene, blockers, &mut rays, &mut skipped);
                 let c = match view {
                     Some(view) => {
                         let u = [rngs[batch.pixel[k]].uniform()];
-                        qb1d_from(kmedium, view, &segs[k], &u, sampling, visible)
+                        qb1d_from(kmedium, &view, &segs[k], &u, sampling, visible)
                     }
                     None => qb0d(kmedium, q, &segs[k], visible),
                 };
+                // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
-                    out[k] += group.chroma * c.value;
+                    out[k] += chroma * c.value;
                 }
             },
         );

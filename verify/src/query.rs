@@ -71,18 +71,18 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         segs: &[photon_kernels::geometry::Segment],
         mut f: impl FnMut(u32, &T, usize),
     ) {
-        self.for_each_candidate_prepared(tile, segs, |_| (), |i, prim, _, k| f(i, prim, k));
+        self.for_each_candidate_prepared(tile, segs, |_, _| (), |i, prim, _, k| f(i, prim, k));
     }
 
     /// [`for_each_candidate_batch`](Self::for_each_candidate_batch) with
-    /// `prepare(prim)` formed once per primitive of a tile (what all its segments
+    /// `prepare(i, prim)` formed once per primitive of a tile (what all its segments
     /// share, such as the primitive's coordinates of the camera) and passed to
     /// `f(i, prim, &prepared, k)`; without a tile, once per candidate.
     pub fn for_each_candidate_prepared<'s, C>(
         &'s self,
         tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
         segs: &[photon_kernels::geometry::Segment],
-        mut prepare: impl FnMut(&'s T) -> C,
+        mut prepare: impl FnMut(u32, &'s T) -> C,
         mut f: impl FnMut(u32, &'s T, &C, usize),
     ) {
         match (tile, self.grid.get()) {
@@ -90,7 +90,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
                 let (ids, masks) = grid.tile(t);
                 for (&i, &mask) in ids.iter().zip(masks) {
                     let prim = &self.items[i as usize];
-                    let shared = prepare(prim);
+                    let shared = prepare(i, prim);
                     let mut m = mask;
                     while m != 0 {
                         let (first, end) = pixels[m.trailing_zeros() as usize];
@@ -104,7 +104,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
             _ => {
                 for (k, seg) in segs.iter().enumerate() {
                     self.for_each_on_ray(seg.origin(), seg.dir(), seg.s_max(), |i, prim| {
-                        f(i, prim, &prepare(prim), k);
+                        f(i, prim, &prepare(i, prim), k);
                     });
                 }
             }
