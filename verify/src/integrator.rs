@@ -21,8 +21,8 @@ use photon_kernels::transmittance::{sample_chord, sample_free_flight, transmitta
 use rayon::prelude::*;
 
 use crate::photon::{
-    self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, Stored, TraceSettings,
-    TraceStats,
+    self, Blockers, Coverage, InPlaneBlockers, Needs, Orders, PhotonMap, PlaneStore, Stored,
+    TraceSettings, TraceStats,
 };
 use crate::query::{PrimitiveIndex, Projection, TILE, TILE_PIXELS, pixel_bit};
 use crate::sampling::{Rng, cosine_hemisphere};
@@ -832,21 +832,32 @@ fn volume<P: Phase + Send + Sync>(
             segs,
             |i, q| {
                 let view = blurred.then(|| q.view_from(camera, r));
-                (view, info.group(i).chroma, info.blockers(i))
+                let blockers = info.blockers(i);
+                let in_plane = match blockers {
+                    Blockers::Triangles(ids) => Some(InPlaneBlockers::new(scene, q, ids)),
+                    _ => None,
+                };
+                (view, info.group(i).chroma, blockers, in_plane)
             },
-            |_, q, &(view, chroma, blockers), k| {
+            |_, q, (view, chroma, blockers, in_plane), k| {
                 evals += 1;
-                let visible = shadow_test(scene, blockers, &mut rays, &mut skipped);
+                let visible = |o: DVec3, w: DVec3, t: f64| match in_plane {
+                    Some(list) => {
+                        rays += 1;
+                        list.visible(o, t)
+                    }
+                    None => shadow_test(scene, *blockers, &mut rays, &mut skipped)(o, w, t),
+                };
                 let c = match view {
                     Some(view) => {
                         let u = [rngs[batch.pixel[k]].uniform()];
-                        qb1d_from(kmedium, &view, &segs[k], &u, sampling, visible)
+                        qb1d_from(kmedium, view, &segs[k], &u, sampling, visible)
                     }
                     None => qb0d(kmedium, q, &segs[k], visible),
                 };
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
-                    out[k] += chroma * c.value;
+                    out[k] += *chroma * c.value;
                 }
             },
         );

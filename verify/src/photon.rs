@@ -196,6 +196,102 @@ impl<'a> Blockers<'a> {
     }
 }
 
+/// A plane's listed blockers where they cross its plane, in its coordinates `(α, β)`,
+/// for the many shadow rays of one batch (formed once per plane and image tile).
+///
+/// A shadow ray of the plane runs inside it, from `(α, 0)` on edge `a` to `(α, β)`
+/// along `b`; a triangle that crosses the plane does so in a segment, and blocks the
+/// ray exactly when that segment meets it at some `β' ∈ (0, β)`, the segment's ends
+/// inclusive — the ray–triangle test's own conditions, read in the plane. So this is
+/// the same exact test as [`Blockers::visible`] on the list, up to rounding (a
+/// triangle in the plane, or crossing it along a ray's direction, blocks neither).
+#[derive(Clone, Copy, Debug)]
+pub struct InPlaneBlockers<'a> {
+    plane: &'a Plane,
+    inv_len_b: f64,
+    len: usize,
+    crossings: [Crossing; MAX_BLOCKERS],
+}
+
+/// Where a triangle crosses a plane: `β(α) = beta_lo + (α − alpha_lo) slope` for
+/// `α ∈ [alpha_lo, alpha_hi]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Crossing {
+    alpha_lo: f64,
+    alpha_hi: f64,
+    beta_lo: f64,
+    slope: f64,
+}
+
+impl<'a> InPlaneBlockers<'a> {
+    /// The crossings of the triangles `ids` (at most [`MAX_BLOCKERS`]) with `plane`.
+    pub fn new(scene: &Scene, plane: &'a Plane, ids: &[u32]) -> Self {
+        let f = plane.frame();
+        let mut out = Self {
+            plane,
+            inv_len_b: 1.0 / f.edge_b().length(),
+            len: 0,
+            crossings: [Crossing::default(); MAX_BLOCKERS],
+        };
+        for &t in ids.iter().take(MAX_BLOCKERS) {
+            if let Some(c) = crossing(plane, &scene.triangles[t as usize]) {
+                out.crossings[out.len] = c;
+                out.len += 1;
+            }
+        }
+        out
+    }
+
+    /// Whether the plane's shadow ray from `origin` (on edge `a`) for `dist` along `w_b`
+    /// is unblocked.
+    pub fn visible(&self, origin: DVec3, dist: f64) -> bool {
+        let alpha = self.plane.frame().coordinates(origin).0;
+        let beta = dist * self.inv_len_b;
+        !self.crossings[..self.len].iter().any(|c| {
+            let at = c.beta_lo + (alpha - c.alpha_lo) * c.slope;
+            alpha >= c.alpha_lo && alpha <= c.alpha_hi && at > 0.0 && at < beta
+        })
+    }
+}
+
+/// The segment in which triangle `t` crosses the plane of `plane`, in its `(α, β)`;
+/// `None` if it only touches it, lies in it, or crosses it along `w_b` (zero `α`
+/// extent: no shadow ray can cross it).
+fn crossing(plane: &Plane, t: &crate::scene::Triangle) -> Option<Crossing> {
+    let f = plane.frame();
+    let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
+    let h = v.map(|p| f.coordinates(p).2);
+    let mut ends = [(0.0, 0.0); 3];
+    let mut k = 0;
+    for i in 0..3 {
+        let j = (i + 1) % 3;
+        let x = if h[i] == 0.0 {
+            v[i]
+        } else if h[i] * h[j] < 0.0 {
+            v[i] + (v[j] - v[i]) * (h[i] / (h[i] - h[j]))
+        } else {
+            continue;
+        };
+        let (alpha, beta, _) = f.coordinates(x);
+        ends[k] = (alpha, beta);
+        k += 1;
+    }
+    if k != 2 {
+        return None;
+    }
+    let (lo, hi) = if ends[0].0 <= ends[1].0 {
+        (ends[0], ends[1])
+    } else {
+        (ends[1], ends[0])
+    };
+    (hi.0 > lo.0).then(|| Crossing {
+        alpha_lo: lo.0,
+        alpha_hi: hi.0,
+        beta_lo: lo.1,
+        slope: (hi.1 - lo.1) / (hi.0 - lo.0),
+    })
+}
+
 /// Longest triangle list kept per plane; a plane touching more triangles traces its
 /// shadow rays through the BVH.
 pub const MAX_BLOCKERS: usize = 12;

@@ -977,10 +977,11 @@ fn rays_meet_a_wall_just_ahead_of_their_origin() {
 /// when the same rays through the scene's BVH are (route: the BVH query, a different
 /// algorithm over every triangle), and a plane listed as touching nothing has no
 /// blocked ray: 64 random points on every plane of one pass, in cornell-fog and in
-/// blinds (many slats across the planes).
+/// blinds (many slats across the planes). The same for the list read in the plane's
+/// own coordinates (`InPlaneBlockers`, what the renderer uses).
 #[test]
 fn plane_blocker_lists_agree_with_the_bvh() {
-    use photon_verify::photon::{self, Blockers, TraceSettings};
+    use photon_verify::photon::{self, Blockers, InPlaneBlockers, TraceSettings};
     use photon_verify::sampling::Rng;
     for name in ["cornell-fog", "blinds"] {
         let s = scene(name, 4);
@@ -995,7 +996,7 @@ fn plane_blocker_lists_agree_with_the_bvh() {
         let map = photon::trace(&s, &trace);
         let store = &map.planes;
         let mut rng = Rng::new(7, 99, 0);
-        let (mut listed, mut blocked, mut free) = (0u64, 0u64, 0u64);
+        let (mut listed, mut blocked, mut free, mut in_plane_blocked) = (0u64, 0u64, 0u64, 0u64);
         for (i, q) in store.planes.iter().enumerate() {
             let blockers = store.blockers(i as u32);
             let f = q.frame();
@@ -1010,19 +1011,26 @@ fn plane_blocker_lists_agree_with_the_bvh() {
                     Blockers::Triangles(_) => listed += 1,
                     Blockers::Scene => {}
                 }
-                // The renderer's own visibility test.
                 let list = !blockers.visible(&s, o, w, t);
                 blocked += u64::from(bvh);
                 assert_eq!(
                     list, bvh,
                     "{name}: plane {i}, ray from {o:?} along {w:?} for {t}: list {list}, BVH {bvh}"
                 );
+                if let Blockers::Triangles(ids) = blockers {
+                    let in_plane = !InPlaneBlockers::new(&s, q, ids).visible(o, t);
+                    in_plane_blocked += u64::from(in_plane);
+                    assert_eq!(
+                        in_plane, bvh,
+                        "{name}: plane {i}, (α, β) = ({alpha}, {beta}): in-plane {in_plane}, BVH {bvh}"
+                    );
+                }
             }
         }
         // The comparison means something only if both kinds occur.
         assert!(
-            listed > 0 && blocked > 0 && free > 0,
-            "{name}: {listed} listed, {blocked} blocked, {free} free"
+            listed > 0 && blocked > 0 && free > 0 && in_plane_blocked > 0,
+            "{name}: {listed} listed, {blocked} blocked ({in_plane_blocked} in the plane), {free} free"
         );
     }
 }
