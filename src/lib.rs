@@ -57,6 +57,15 @@
 //! let c = qb1d(&fog, &plane, &ray, 0.05, &[0.37], ChordSampling::ControlVariate, |_, _, _| true)
 //!     .unwrap();
 //! assert!(c.value > 0.0 && c.shadow_rays == 1);
+//!
+//! // A pinhole camera's rays all start at the camera: form each plane's view of it
+//! // once (its coordinates of the camera, edge frame and 1/2r) and reuse it for every
+//! // ray; the chord and value are `qb1d`'s, to rounding.
+//! use photon_kernels::estimator::qb1d_from;
+//! let view = plane.view_from(ray.origin(), 0.05);
+//! let d = qb1d_from(&fog, &view, &ray, &[0.37], ChordSampling::ControlVariate, |_, _, _| true)
+//!     .unwrap();
+//! assert!((d.value - c.value).abs() <= 1e-14 * c.value);
 //! ```
 //!
 //! ## Cargo features
@@ -65,7 +74,7 @@
 //! |---|---|---|
 //! | `points` | yes | `PhotonPoint`, [`pp3d`](estimator::pp3d), `pb2d`, `pb3d` |
 //! | `beams` | yes | `PhotonBeam`, [`bb1d`](estimator::bb1d) |
-//! | `planes` | yes | `PhotonPlane`, [`qb0d`](estimator::qb0d), `qb1d` |
+//! | `planes` | yes | `PhotonPlane`, `PlaneView`, [`qb0d`](estimator::qb0d), `qb1d`, `qb1d_from` |
 //! | `volumes` | yes | `PhotonVolume`, [`vp0d`](estimator::vp0d), `vb` |
 //! | `std` | no | elementary functions from `std` instead of `libm` |
 //!

@@ -23,6 +23,11 @@
 //! with each edge's `decay` `k_i` (0 for a short edge, `σ_t` for a long one; see
 //! [`Edge`]). For chord estimators it is an exponential of an affine function of `s`,
 //! integrated exactly ([`control_variate`](crate::control_variate)).
+//!
+//! For segments that share their origin (a pinhole camera's rays), [`qb1d_from`] takes
+//! a [`PlaneView`] formed once per plane ([`PhotonPlane::view_from`]: the plane's
+//! coordinates of that point, its edge frame and `1/2r`) and does per segment only the
+//! rates, three reciprocals, the clipping and one `exp`.
 
 use glam::DVec3;
 
