@@ -418,9 +418,13 @@ impl Parallelogram {
             return None;
         }
         let cross = cross_product(edge_a, edge_b);
-        let area = cross.length();
-        let scale = edge_a.length() * edge_b.length();
-        if !(area > DEGENERACY_THRESHOLD * scale && area.is_finite() && scale.is_finite()) {
+        // Lengths without squaring into underflow: with `|b|` read as 0 (an edge below
+        // 1e-154) the test below would pass any area, even of parallel edges (a fuzz
+        // input: edges of 2.5e151 and 2.8e-173 along opposite directions, accepted).
+        let area = crate::math::length(cross);
+        let scale = crate::math::length(edge_a) * crate::math::length(edge_b);
+        let resolved = scale > 0.0 && scale.is_finite();
+        if !(area > DEGENERACY_THRESHOLD * scale && area.is_finite() && resolved) {
             return None;
         }
         let inv_area = 1.0 / area;
@@ -472,6 +476,14 @@ impl Parallelogram {
     #[must_use]
     pub fn dual_lengths_squared(&self) -> (f64, f64) {
         (self.dual_b.length_squared(), self.dual_a.length_squared())
+    }
+
+    /// The dual vectors `(dual_a, dual_b)`, `α = (x − p)·dual_a`, `β = (x − p)·dual_b`:
+    /// `|dual_a| = |b| / |a × b|` and `|dual_b| = |a| / |a × b|`.
+    #[inline]
+    #[must_use]
+    pub fn duals(&self) -> (DVec3, DVec3) {
+        (self.dual_a, self.dual_b)
     }
 
     /// The unit normal `n̂`, along `a × b`.
@@ -792,8 +804,8 @@ impl Parallelepiped {
                 if cosine > best.1 { (dot, cosine) } else { best }
             })
             .0;
-        let scale = a.length() * b.length() * d.length();
-        if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale.is_finite()) {
+        let scale = crate::math::length(a) * crate::math::length(b) * crate::math::length(d);
+        if !(det.abs() > DEGENERACY_THRESHOLD * scale && scale > 0.0 && scale.is_finite()) {
             return None;
         }
         let inv_det = 1.0 / det;

@@ -58,6 +58,31 @@ mod imp {
 
 pub use imp::*;
 
+/// `|v|` without the overflow or underflow of its square: `√(v·v)` where that square
+/// is a normal finite number, else `m |v / m|` with `m` the largest component (a cold
+/// path, for vectors shorter than about 1e-154 or longer than 1e154). To an ulp or
+/// two either way; `∞` and NaN components give `∞` and NaN.
+#[inline(always)]
+pub(crate) fn length(v: glam::DVec3) -> f64 {
+    let l2 = v.length_squared();
+    if (f64::MIN_POSITIVE..=f64::MAX).contains(&l2) {
+        sqrt(l2)
+    } else {
+        scaled_length(v)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn scaled_length(v: glam::DVec3) -> f64 {
+    let m = v.abs().max_element();
+    if !(m > 0.0 && m < f64::INFINITY) {
+        // 0, ∞ or NaN: the plain form gives that value.
+        return sqrt(v.length_squared());
+    }
+    m * sqrt((v / m).length_squared())
+}
+
 /// The largest `|x|` that [`exp`] reduces itself: `e^x` is then a normal double
 /// (`e^{−708} ≈ 3.3e−308 > 2^{−1022}`), and so is every intermediate.
 const EXP_REDUCED: f64 = 708.0;

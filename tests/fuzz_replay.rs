@@ -1329,3 +1329,52 @@ fn parallelepiped_chord_crossing_from_cancelled_normal() {
         bc.chord
     );
 }
+
+/// Fuzz (`qb1d`, session 5): an edge shorter than 1e-154 made `|b|` square into 0, so
+/// `Parallelogram::new`'s degeneracy test `|a × b| > 1e-12 |a| |b|` passed any area —
+/// here two edges along exactly opposite directions (2.5e151 and 2.8e-173 long), whose
+/// rounded vectors span an area 1.6e-18 of `|a| |b|` (by hand: `|a| |b| ≈ 7.2e-22`, the
+/// area printed 9.4e-40). Route: the unit directions are exact negatives, so the true
+/// sine is 0 and the plane is degenerate; `PhotonPlane::new` must refuse it too. And an
+/// edge of 6e-154 beside one of 56, at an angle whose sine is about 1.16e-10 (the
+/// directions' plain cross product, which does not cancel here), squared `|dual_b|`
+/// into overflow: the plane must be accepted with `|w_a × w_b|` that sine to 1e-12 and
+/// `Φ` recovered to an ulp or two.
+#[test]
+fn plane_edges_below_the_square_root_of_the_smallest_normal() {
+    use photon_kernels::estimator::{Edge, PhotonPlane};
+    use photon_kernels::geometry::Parallelogram;
+    let dir = DVec3::new(0.7067935902593528, 0.7067935902593528, 0.029759730116183276);
+    let (a, b) = (
+        Edge::long(dir, 2.5369168941916664e151, 95.0),
+        Edge::short(-dir, 2.841321139066013e-173),
+    );
+    let p = DVec3::new(-2.2270908784867436e289, 72.0, 6.610285226614103e40);
+    assert_eq!(
+        Parallelogram::new(p, a.dir * a.length, b.dir * b.length),
+        None
+    );
+    assert_eq!(PhotonPlane::new(p, a, b, 1.0), None);
+
+    let wa = DVec3::new(-3.1554436208840472e-81, -9.383874849578821e-79, -1.0);
+    let wb = DVec3::new(1.1641532182693481e-10, 3.154491925841242e-64, 1.0);
+    let weight = 6.013470016999068e-154;
+    let plane = PhotonPlane::new(
+        DVec3::new(-15549.0, -3.17678814184052e-277, -5.8488837314994395e-33),
+        Edge::short(wa, 56.0),
+        Edge::short(wb, 6.013470016999068e-154),
+        weight,
+    )
+    .expect("a plane of sine 1.16e-10 is not degenerate");
+    let sine = wa.cross(wb).length();
+    assert!(
+        (plane.area_jacobian() / sine - 1.0).abs() < 1e-12,
+        "{} vs {sine}",
+        plane.area_jacobian()
+    );
+    assert!(
+        (plane.weight() / weight - 1.0).abs() < 4.0 * f64::EPSILON,
+        "{}",
+        plane.weight()
+    );
+}

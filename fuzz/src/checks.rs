@@ -918,10 +918,12 @@ fn check_slab_one(
 ) -> Option<Option<Chord>> {
     let seg = sc.segment()?;
     let slab = plane.slab_chord(&seg, case.r);
+    // The same chord from the segment's origin as a viewpoint (a pinhole camera's).
+    let viewed = plane.slab_chord_from(&plane.viewpoint(seg.origin(), case.r), &seg);
     if !(case.r > 0.0 && case.r.is_finite()) {
         assert!(
-            slab.is_none(),
-            "slab_chord accepted r = {:?}\n{case:?}",
+            slab.is_none() && viewed.is_none(),
+            "slab_chord or slab_chord_from accepted r = {:?}\n{case:?}",
             case.r
         );
         return None;
@@ -954,6 +956,15 @@ fn check_slab_one(
         case,
         sc,
         chord,
+        &|s| slab_member(f, q, sc.w, case.r, s),
+        &samples,
+        judge,
+    );
+    check_chord(
+        "slab_chord_from",
+        case,
+        sc,
+        viewed.map(|s| s.chord),
         &|s| slab_member(f, q, sc.w, case.r, s),
         &samples,
         judge,
@@ -2732,12 +2743,24 @@ impl PlaneEstCase {
             );
             return None;
         }
-        // Otherwise it is Parallelogram::new's decision, fuzzed by parallelogram_*.
+        // Otherwise it is Parallelogram::new's decision, fuzzed by parallelogram_*,
+        // and (documented) a refusal where Φ / |w_a × w_b| overflows: judged here from
+        // the unit directions' own cross product, away from the overflow threshold.
         let frame = Parallelogram::new(
             self.p,
             self.a.dir * self.a.length,
             self.b.dir * self.b.length,
         );
+        let per_jacobian = self.weight / self.a.dir.cross(self.b.dir).length();
+        if frame.is_some() && !(per_jacobian < 1e307) {
+            if !per_jacobian.is_finite() || per_jacobian > 1e308 {
+                assert!(
+                    plane.is_none(),
+                    "PhotonPlane::new accepted Φ / |w_a × w_b| = {per_jacobian:e}\n{self:?}"
+                );
+            }
+            return plane;
+        }
         assert_eq!(
             plane.is_some(),
             frame.is_some(),
@@ -2936,6 +2959,13 @@ pub fn check_qb0d(case: &PlaneEstCase) {
 /// `σ_s² (1/4π) Φ / (2r sin_ab) ∫ e^{−σ_t s − k_a t_a α(s) − k_b t_b β(s)} ds` (isotropic)
 /// and never below… the occluded estimate never above it.
 pub fn check_qb1d(case: &PlaneEstCase) {
+    check_qb1d_route(case, false);
+    check_qb1d_route(case, true);
+}
+
+/// [`check_qb1d`] for `qb1d` itself or (`from_view`) for `qb1d_from` with the plane
+/// viewed from the segment's origin, whose chord must then be `slab_chord_from`'s.
+fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
     let Some(seg) = case.seg.segment() else {
         return;
     };
@@ -2945,28 +2975,32 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     let queries: RefCell<Queries> = RefCell::new(Vec::new());
     let vis = case.vis;
     let (r, u, sampling) = (case.r, &case.u[..], case.sampling);
+    let name = if from_view { "qb1d_from" } else { "qb1d" };
+    let view = plane.view_from(seg.origin(), r);
+    let record = |o, w, t| {
+        let mut qs = queries.borrow_mut();
+        qs.push((o, w, t));
+        vis.answer(qs.len() - 1)
+    };
     let Some((c, iso)) = with_medium(
         &case.medium,
-        |m| {
-            est::qb1d(m, &plane, &seg, r, u, sampling, |o, w, t| {
-                let mut qs = queries.borrow_mut();
-                qs.push((o, w, t));
-                vis.answer(qs.len() - 1)
-            })
+        |m| match from_view {
+            true => est::qb1d_from(m, &view, &seg, u, sampling, record),
+            false => est::qb1d(m, &plane, &seg, r, u, sampling, record),
         },
-        |m| {
-            est::qb1d(m, &plane, &seg, r, u, sampling, |o, w, t| {
-                let mut qs = queries.borrow_mut();
-                qs.push((o, w, t));
-                vis.answer(qs.len() - 1)
-            })
+        |m| match from_view {
+            true => est::qb1d_from(m, &view, &seg, u, sampling, record),
+            false => est::qb1d(m, &plane, &seg, r, u, sampling, record),
         },
     ) else {
         return;
     };
     let queries = queries.into_inner();
     let u_ok = !u.is_empty() && u.iter().all(|u| (0.0..1.0).contains(u));
-    let slab = plane.frame().slab_chord(&seg, r);
+    let slab = match from_view {
+        true => (plane.frame()).slab_chord_from(&plane.frame().viewpoint(seg.origin(), r), &seg),
+        false => plane.frame().slab_chord(&seg, r),
+    };
     let Some(c) = c else {
         if let (Some(sl), true) = (slab, u_ok) {
             // Only an overflow may be refused.
@@ -2990,18 +3024,18 @@ pub fn check_qb1d(case: &PlaneEstCase) {
             // the local reference turn 0 into NaN, which the routine refuses.
             assert!(
                 !(bound < 1e-3 * FUZZ_MAX_MAGNITUDE) || bound == 0.0 || !f.in_range() || !ok,
-                "qb1d refused the slab chord {sl:?} (value bound {bound:e})\n{case:?}"
+                "{name} refused the slab chord {sl:?} (value bound {bound:e})\n{case:?}"
             );
         }
         return;
     };
     let Some(sl) = slab else {
-        panic!("qb1d returned {c:?} where the slab chord is empty\n{case:?}");
+        panic!("{name} returned {c:?} where the slab chord is empty\n{case:?}");
     };
-    assert!(u_ok, "qb1d accepted u = {u:?}\n{case:?}");
+    assert!(u_ok, "{name} accepted u = {u:?}\n{case:?}");
     let f = PlaneFrame::new(case.a.dir * case.a.length, case.b.dir * case.b.length);
     check_contribution(
-        "qb1d",
+        name,
         case,
         &c,
         &case.seg,
@@ -3010,7 +3044,7 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     );
     assert!(
         c.chord == sl.chord && c.shadow_rays as usize == u.len() && queries.len() == u.len(),
-        "qb1d chord {c:?} is not the slab chord {sl:?}, or not one shadow ray per sample ({} queries)\n{case:?}",
+        "{name} chord {c:?} is not the slab chord {sl:?}, or not one shadow ray per sample ({} queries)\n{case:?}",
         queries.len()
     );
     let (va, vb) = (case.a.dir * case.a.length, case.b.dir * case.b.length);
@@ -3034,7 +3068,7 @@ pub fn check_qb1d(case: &PlaneEstCase) {
                 + FUZZ_COORD_ULPS * EPS * (case.p.length() + x.length() + f.la + f.lb);
             check_plane_query(
                 case,
-                "qb1d",
+                name,
                 queries[i],
                 case,
                 foot,
@@ -3045,7 +3079,7 @@ pub fn check_qb1d(case: &PlaneEstCase) {
             assert!(
                 !((end - (case.p + x)).length()
                     > reach + (co.0 - al).abs() * f.la + (co.1 - be).abs() * f.lb),
-                "qb1d: shadow ray {i} ends {:e} from its sample at s = {s:?} (slab half-width {r:e})\n{case:?}",
+                "{name}: shadow ray {i} ends {:e} from its sample at s = {s:?} (slab half-width {r:e})\n{case:?}",
                 (end - (case.p + x)).length()
             );
         }
@@ -3132,18 +3166,18 @@ pub fn check_qb1d(case: &PlaneEstCase) {
     match sampling {
         _ if lr.partial => assert!(
             !(c.value > upper * (1.0 + rel) + f64::MIN_POSITIVE) || !(upper < FUZZ_MAX_MAGNITUDE),
-            "qb1d {:?} exceeds {upper:?}, its bound over the chord that contains the true one (rel bound {rel:e})\n{case:?}",
+            "{name} {:?} exceeds {upper:?}, its bound over the chord that contains the true one (rel bound {rel:e})\n{case:?}",
             c.value
         ),
         ChordSampling::ControlVariate if all_visible => assert!(
             value_close(c.value, full, rel),
-            "qb1d control variate, all visible: {:?} differs from the closed form {full:?} (rel bound {rel:e})\n{case:?}",
+            "{name} control variate, all visible: {:?} differs from the closed form {full:?} (rel bound {rel:e})\n{case:?}",
             c.value
         ),
         ChordSampling::ControlVariate => assert!(
             !(c.value > full * (1.0 + rel) + f64::MIN_POSITIVE)
                 || !(full.abs() < FUZZ_MAX_MAGNITUDE),
-            "qb1d control variate with occlusion {:?} exceeds the unoccluded {full:?}\n{case:?}",
+            "{name} control variate with occlusion {:?} exceeds the unoccluded {full:?}\n{case:?}",
             c.value
         ),
         ChordSampling::Naive => {
@@ -3161,7 +3195,7 @@ pub fn check_qb1d(case: &PlaneEstCase) {
             let rel = rel + value_rel(e0.abs().max(e1.abs()), 0.0);
             assert!(
                 value_close(c.value, want, rel),
-                "qb1d naive {:?} differs from {want:?} (rel bound {rel:e})\n{case:?}",
+                "{name} naive {:?} differs from {want:?} (rel bound {rel:e})\n{case:?}",
                 c.value
             );
         }

@@ -103,7 +103,9 @@ impl PhotonPlane {
     /// `None` for non-finite input, non-unit directions (beyond 1e-9), a negative
     /// weight, or a degenerate parallelogram: an edge of zero length or edges parallel
     /// to within 1e-12 rad ([`Parallelogram::new`]). A renderer falls back to the
-    /// beam along `a` for such a sample.
+    /// beam along `a` for such a sample. `None` also where `Φ / |w_a × w_b|` (stored:
+    /// both estimators multiply by it) overflows, for `Φ` above about 1e296: no query
+    /// of such a plane could return a finite value.
     #[must_use]
     pub fn new(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
         Self::build(origin, a, b, weight)
@@ -172,9 +174,11 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     /// # Numerics
     ///
     /// `1 / ((|a × b| |dual_b|) |dual_a|)`: the first product is `|a|` and the second
-    /// `1 / sin`, both in range for any plane [`PhotonPlane::new`] accepts (the square
-    /// of their product, `|dual_a|² |dual_b|²`, overflows for an edge of 1e-136 beside
-    /// one of 49 at a sine of 1e-11).
+    /// `1 / sin`, both in range for any plane [`PhotonPlane::new`] accepts. Where a dual
+    /// vector's squared length leaves the normal range, the duals are scaled first: an
+    /// edge of 6e-154 beside one of 56 at a sine of 1e-10 (a fuzz input) has
+    /// `|dual_b|² ≈ 2e324`, and one of 4e-309 beside one of 5e150 has `|dual_b|` itself
+    /// beyond f64.
     #[inline]
     #[must_use]
     pub fn area_jacobian(&self) -> f64 {
@@ -185,8 +189,14 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     /// multiply by.
     #[inline]
     fn inv_area_jacobian(&self) -> f64 {
-        let (la2, lb2) = self.frame.dual_lengths_squared();
-        (self.frame.area() * math::sqrt(la2)) * math::sqrt(lb2)
+        let (dual_a, dual_b) = self.frame.duals();
+        let (la2, lb2) = (dual_a.length_squared(), dual_b.length_squared());
+        let normal = |x: f64| (f64::MIN_POSITIVE..=f64::MAX).contains(&x);
+        if normal(la2) && normal(lb2) {
+            (self.frame.area() * math::sqrt(lb2)) * math::sqrt(la2)
+        } else {
+            inv_area_jacobian_scaled(self.frame.area(), dual_a, dual_b)
+        }
     }
 
     /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.
@@ -306,6 +316,21 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
         sampling,
         visible,
     )
+}
+
+/// `|a × b| |dual_b| |dual_a|` where a dual vector's squared length leaves the normal
+/// range (edges of 1e-154 beside ones of 1e150): each dual scaled by its largest
+/// component `m`, and the product taken as `((|a × b| m_a) m_b) |dual_a/m_a| |dual_b/m_b|`,
+/// whose partial products are about `|b|` and `1 / sin`, both in range.
+#[cold]
+#[inline(never)]
+fn inv_area_jacobian_scaled(area: f64, dual_a: DVec3, dual_b: DVec3) -> f64 {
+    let (ma, mb) = (dual_a.abs().max_element(), dual_b.abs().max_element());
+    if !(ma > 0.0 && mb > 0.0) {
+        return area * math::sqrt(dual_a.length_squared() * dual_b.length_squared());
+    }
+    let (ua, ub) = (dual_a / ma, dual_b / mb);
+    ((area * ma) * mb) * (math::sqrt(ua.length_squared()) * math::sqrt(ub.length_squared()))
 }
 
 /// The plane's edge vectors and Jacobian as the estimators use them.
