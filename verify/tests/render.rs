@@ -684,6 +684,45 @@ fn a_typo_in_a_shape_key_names_file_line_and_field() {
     assert!(msg.contains("albdo"), "{msg}");
 }
 
+/// Every built-in scene loads (`searchlight`'s spot light did not: a `Spanned` field
+/// inside the internally tagged light enum), as does its exported text.
+#[test]
+fn every_built_in_scene_loads() {
+    for (name, _, text) in photon_verify::scene::BUILTIN {
+        let scene = Scene::load(name);
+        assert!(
+            scene.is_ok(),
+            "{name}: {}",
+            scene.err().map(|e| e.to_string()).unwrap_or_default()
+        );
+        let path = scratch("scenes").join(format!("exported-{name}.toml"));
+        std::fs::write(&path, text).expect("write scene");
+        let again = Scene::load(&path.to_string_lossy());
+        assert!(again.is_ok(), "{name} as a file: {:?}", again.err());
+    }
+}
+
+#[test]
+fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
+    // The light's table starts at line 18; the key is at line 22.
+    let path = scratch("scenes").join("spot-cone.toml");
+    let text = SCENE_TEMPLATE
+        .replace("{camera}", GOOD_CAMERA)
+        .replace("{medium}", GOOD_MEDIUM)
+        + "\n[[light]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\ndirection = [0.0, -1.0, 0.0]\n\
+           cone_angle = 120.0\nintensity = [1.0, 1.0, 1.0]\n";
+    assert_eq!(text.lines().nth(21), Some("cone_angle = 120.0"));
+    std::fs::write(&path, &text).expect("write scene");
+    let path = path.to_string_lossy().into_owned();
+    let msg = Scene::load(&path).err().expect("refused").to_string();
+    let line: Option<usize> = msg
+        .strip_prefix(&format!("{path}:"))
+        .and_then(|rest| rest.split(':').next())
+        .and_then(|l| l.parse().ok());
+    assert!(line.is_some_and(|l| (18..=22).contains(&l)), "{msg}");
+    assert!(msg.contains("cone_angle") && msg.contains("120"), "{msg}");
+}
+
 #[test]
 fn a_sphere_shape_loads() {
     let path = scratch("scenes").join("sphere.toml");

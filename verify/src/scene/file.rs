@@ -23,7 +23,7 @@ pub struct SceneFile {
     pub shapes: Vec<ShapeFile>,
     /// Point and spot lights (area lights are shapes with `emission`).
     #[serde(default, rename = "light")]
-    pub lights: Vec<LightFile>,
+    pub lights: Vec<Spanned<LightFile>>,
 }
 
 /// `[camera]`.
@@ -157,8 +157,9 @@ pub enum LightFile {
         position: [f64; 3],
         /// The cone's axis.
         direction: [f64; 3],
-        /// The cone's half-angle in degrees.
-        cone_angle: Spanned<f64>,
+        /// The cone's half-angle in degrees. (A plain value: `Spanned` does not survive
+        /// serde's internally tagged enums; errors point at the light's table.)
+        cone_angle: f64,
         /// Radiant intensity inside the cone, per channel (W/sr).
         intensity: [f64; 3],
     },

@@ -201,8 +201,8 @@ pub(super) fn build(
         ));
     }
 
-    for (i, l) in parsed.lights.iter().enumerate() {
-        match l {
+    for (i, spanned) in parsed.lights.iter().enumerate() {
+        match spanned.get_ref() {
             LightFile::Point {
                 position,
                 intensity,
@@ -220,13 +220,13 @@ pub(super) fn build(
                 intensity,
             } => {
                 check_intensity(intensity, &format!("light[{i}].intensity"), &plain)?;
-                let angle = *cone_angle.get_ref();
+                let angle = *cone_angle;
                 if !(angle > 0.0 && angle <= 90.0) {
                     return Err(field_error(
                         text,
                         file,
                         &format!("light[{i}].cone_angle"),
-                        cone_angle,
+                        spanned,
                         format!("must be in (0, 90] degrees, got {angle}"),
                     ));
                 }
