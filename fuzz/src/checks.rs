@@ -2751,14 +2751,15 @@ impl PlaneEstCase {
             self.a.dir * self.a.length,
             self.b.dir * self.b.length,
         );
-        let per_jacobian = self.weight / self.a.dir.cross(self.b.dir).length();
-        if frame.is_some() && !(per_jacobian < 1e307) {
-            if !per_jacobian.is_finite() || per_jacobian > 1e308 {
-                assert!(
-                    plane.is_none(),
-                    "PhotonPlane::new accepted Φ / |w_a × w_b| = {per_jacobian:e}\n{self:?}"
-                );
-            }
+        // In logarithms, so that the judgement itself cannot overflow; within 1 % of
+        // the threshold either answer is right.
+        let log_ratio = self.weight.ln() - self.a.dir.cross(self.b.dir).length().ln();
+        let log_max = f64::MAX.ln();
+        if frame.is_some() && !(log_ratio < log_max - 0.01) {
+            assert!(
+                log_ratio < log_max + 0.01 || plane.is_none(),
+                "PhotonPlane::new accepted ln(Φ / |w_a × w_b|) = {log_ratio} > ln(f64::MAX)\n{self:?}"
+            );
             return plane;
         }
         assert_eq!(

@@ -254,7 +254,8 @@ impl<D: EdgeDepths> PhotonPlane<D> {
 /// # Numerics
 ///
 /// `None` if the segment misses the plane, lies in it, or the Jacobian is so small
-/// (a ray grazing the plane at ~1e-300 rad) that the value overflows.
+/// (a ray grazing the plane at ~1e-300 rad) that it underflows to 0 or the value
+/// overflows.
 #[inline]
 pub fn qb0d<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
@@ -266,6 +267,9 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
     let edges = plane.edge_frame();
     let w_c_dot_n = seg.dir().dot(plane.frame.normal());
     let jacobian = edges.area_jacobian * w_c_dot_n.abs();
+    if !(jacobian > 0.0) {
+        return None;
+    }
     let (o, w, t) = edges.shadow_ray(plane.frame.origin(), hit.alpha, hit.beta);
     if !visible(o, w, t) {
         return Contribution::finite(0.0, at_point(hit.s), jacobian, 1);
