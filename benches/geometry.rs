@@ -65,10 +65,10 @@ fn plane_benches(c: &mut Criterion) {
     // ray once it has built one per plane for its pinhole camera.
     let viewed: Vec<_> = all
         .iter()
-        .map(|&(p, s, r)| (p, p.viewpoint(s.origin(), r), s))
+        .map(|(p, s, r)| (p.viewpoint(s.origin(), *r), *s))
         .collect();
-    g.bench("slab_chord_from (all hit)", &viewed, |(p, v, s)| {
-        p.slab_chord_from(v, s)
+    g.bench("Viewpoint::slab_chord (all hit)", &viewed, |(v, s)| {
+        v.slab_chord(s)
     });
 
     g.bench("coordinates", &mixed, |(p, s, _)| p.coordinates(s.origin()));

@@ -572,13 +572,15 @@ impl Parallelogram {
     /// half-widths of its range wherever the chord is, so an end on a face is placed to
     /// below `2^10 ε` of that constraint's crossing length `2w / |rate|`, plus the
     /// rounding `δ` of the coordinate at the reference (about `ε |o − p|` times its
-    /// gradient) over its rate. A chord between two faces therefore has its length to
-    /// below `2^10 ε` relative (down to chords shorter than the ulp of their own
-    /// position, where `δ` leaves `ε δ` over the half-width); a chord cut short by the
-    /// segment's end keeps those absolute errors on its face end, large beside its
-    /// length where a steep coordinate (nearly parallel edges) crosses it slowly
-    /// (checked in `tests/quadrature.rs` against each end's conditioning). A coordinate
-    /// that far out and constant along the segment gives `None` at once.
+    /// gradient) over its rate. A chord between the two faces of one constraint (the
+    /// same `δ` moves both ends) therefore has its length to below `2^10 ε` relative
+    /// (down to chords shorter than the ulp of their own position, where `δ` leaves
+    /// `ε δ` over the half-width); any other chord — between faces of two constraints,
+    /// or cut short by the segment's end — keeps those absolute errors at its ends,
+    /// large beside its length when it is short (near a corner of the prism, or where a
+    /// steep coordinate of nearly parallel edges crosses it slowly; checked in
+    /// `tests/quadrature.rs` against each end's conditioning). A coordinate that far
+    /// out and constant along the segment gives `None` at once.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -663,34 +665,62 @@ impl Parallelogram {
 
     /// The slab of half-width `r` seen from the point `o`: the coordinates `(h, α, β)`
     /// of `o`, precomputed for the many segments that start there (a pinhole camera's
-    /// rays), and whether [`slab_chord_from`](Self::slab_chord_from) may use them.
+    /// rays), and whether [`Viewpoint::slab_chord`] may use them. The viewpoint borrows
+    /// the parallelogram, so it cannot be applied to another one.
     ///
     /// # Numerics
     ///
     /// `(o − p) · (n̂, dual_a, dual_b)`, each rounded to about `ε |o − p|` times its
     /// gradient, as the foot offsets of [`slab_chord`](Self::slab_chord) are. A
     /// non-finite `o` or an `r` that is not positive and finite gives a viewpoint
-    /// that is never used.
+    /// whose queries are `slab_chord`'s.
+    ///
+    /// ```
+    /// use glam::DVec3;
+    /// use photon_kernels::geometry::{Parallelogram, Segment};
+    /// let square = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+    /// let camera = DVec3::new(0.25, 0.5, 1.0);
+    /// let view = square.viewpoint(camera, 0.125);
+    /// let ray = Segment::new(camera, DVec3::NEG_Z, 0.0, 4.0).unwrap();
+    /// let c = view.slab_chord(&ray).unwrap().chord;
+    /// assert_eq!((c.s_minus, c.s_plus), (0.875, 1.125));
+    /// ```
     #[inline]
     #[must_use]
-    pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint {
+    pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint<'_> {
         let q = o - self.origin;
         let [h, alpha, beta] = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
         let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
         // The condition under which `slab_chord` measures from its foot; NaN fails it.
         let near = off_plane <= 0.5 * SLAB_REREFERENCE && h.abs() <= SLAB_REREFERENCE * r;
         Viewpoint {
+            frame: self,
             origin: o,
             coords: [h, alpha, beta],
             r,
             near: near && crate::math::is_positive_finite(r),
         }
     }
+}
 
-    /// [`slab_chord`](Self::slab_chord) (with the viewpoint's `r`) for a segment that
-    /// starts at the viewpoint's point, with the coordinates there precomputed: per segment three dot products
-    /// (the rates along `w_c`), three reciprocals and the clipping. The same chord as
-    /// `slab_chord` to within the error terms below.
+/// A parallelogram's coordinates `(h, α, β)` at one point and the slab's half-width,
+/// from [`Parallelogram::viewpoint`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Viewpoint<'a> {
+    frame: &'a Parallelogram,
+    origin: DVec3,
+    coords: [f64; 3],
+    r: f64,
+    /// Whether every coordinate there is within 1024 half-widths of its range (and
+    /// `r` is positive and finite).
+    near: bool,
+}
+
+impl Viewpoint<'_> {
+    /// [`Parallelogram::slab_chord`] (with the viewpoint's `r`) for a segment that
+    /// starts at the viewpoint's point, with the coordinates there precomputed: per
+    /// segment three dot products (the rates along `w_c`), three reciprocals and the
+    /// clipping. The same chord as `slab_chord` to within the error terms below.
     ///
     /// # Numerics
     ///
@@ -706,34 +736,22 @@ impl Parallelogram {
     /// this is `slab_chord` itself.
     #[inline(always)]
     #[must_use]
-    pub fn slab_chord_from(&self, view: &Viewpoint, seg: &Segment) -> Option<SlabChord> {
-        let ([h, alpha, beta], r) = (view.coords, view.r);
-        if !(view.near && seg.origin == view.origin) {
-            return self.slab_chord(seg, r);
+    pub fn slab_chord(&self, seg: &Segment) -> Option<SlabChord> {
+        let (f, [h, alpha, beta], r) = (self.frame, self.coords, self.r);
+        if !(self.near && seg.origin == self.origin) {
+            return f.slab_chord(seg, r);
         }
         let along = |at0: f64, grad: DVec3| Affine {
             at0,
             rate: seg.dir.dot(grad),
         };
         let coords = [
-            along(h, self.normal),
-            along(alpha, self.dual_a),
-            along(beta, self.dual_b),
+            along(h, f.normal),
+            along(alpha, f.dual_a),
+            along(beta, f.dual_b),
         ];
-        self.slab_chord_at(seg, r, 0.0, coords)
+        f.slab_chord_at(seg, r, 0.0, coords)
     }
-}
-
-/// A parallelogram's coordinates `(h, α, β)` at one point and the slab's half-width,
-/// for [`Parallelogram::slab_chord_from`]; from [`Parallelogram::viewpoint`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Viewpoint {
-    origin: DVec3,
-    coords: [f64; 3],
-    r: f64,
-    /// Whether every coordinate there is within 1024 half-widths of its range (and
-    /// `r` is positive and finite).
-    near: bool,
 }
 
 /// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
@@ -1414,17 +1432,17 @@ mod tests {
         assert!((plane.area() - tilt).abs() < 1e-16 * 10.0);
     }
 
-    /// `slab_chord_from` is `slab_chord` itself, bit for bit, where it must not use
+    /// `Viewpoint::slab_chord` is `slab_chord` itself, bit for bit, where it must not use
     /// its viewpoint: another origin, a camera beyond 1024 `r` of the plane or 512
     /// plane widths off it; `None` for a bad `r` either way. On the unit square seen
     /// from `(0.25, 0.5, 1)` along `−z` (exact in binary) both give `[1 − r, 1 + r]`.
     #[test]
-    fn slab_chord_from_falls_back_where_its_viewpoint_cannot_serve() {
+    fn viewpoint_falls_back_where_it_cannot_serve() {
         let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
         let o = DVec3::new(0.25, 0.5, 1.0);
         let seg = Segment::new(o, DVec3::NEG_Z, 0.0, 4.0).unwrap();
         let r = 0.125;
-        let near = plane.slab_chord_from(&plane.viewpoint(o, r), &seg).unwrap();
+        let near = plane.viewpoint(o, r).slab_chord(&seg).unwrap();
         assert_eq!((near.chord.s_minus, near.chord.s_plus), (0.875, 1.125));
         assert_eq!(near.chord, plane.slab_chord(&seg, r).unwrap().chord);
         let tilted = DVec3::new(0.3, 0.1, -1.0).normalize();
@@ -1435,12 +1453,17 @@ mod tests {
                 .slab_chord(&Segment::new(far_side, to_plane, 0.0, 1000.0).unwrap(), r)
                 .is_some()
         );
+        // The use condition itself (a private field: this is the module's own test):
+        // 1024 r = 128 above the plane, 512 widths beside it.
+        let high = |z: f64| plane.viewpoint(DVec3::new(0.25, 0.5, z), r).near;
+        assert!(high(127.9) && high(-127.9) && !high(128.1) && !high(-128.1));
+        let beside = |x: f64| plane.viewpoint(DVec3::new(x, 0.5, 1.0), r).near;
+        assert!(beside(512.4) && beside(-511.4) && !beside(512.6) && !beside(-511.6));
+        let above = DVec3::new(0.3, 0.4, 200.0);
+        let down = (DVec3::new(0.6, 0.55, 0.0) - above).normalize();
         let cases = [
             (DVec3::new(0.25, 0.5, 1.5), seg),
-            (
-                o * 200.0,
-                Segment::new(o * 200.0, DVec3::NEG_Z, 0.0, 400.0).unwrap(),
-            ),
+            (above, Segment::new(above, down, 0.0, 400.0).unwrap()),
             (o, Segment::new(o, tilted, 0.0, 4.0).unwrap()),
             (
                 far_side,
@@ -1450,27 +1473,22 @@ mod tests {
         for (view_at, seg) in cases {
             let view = plane.viewpoint(view_at, r);
             let want = plane.slab_chord(&seg, r);
-            if view_at == seg.origin && view_at.x < 1.0 {
+            assert!(want.is_some(), "from {view_at}: the cases cross the slab");
+            if view_at == seg.origin && view.near {
                 // Near and matching: the viewpoint is used, the chords agree closely.
-                let (a, b) = (
-                    want.unwrap().chord,
-                    plane.slab_chord_from(&view, &seg).unwrap().chord,
-                );
+                let (a, b) = (want.unwrap().chord, view.slab_chord(&seg).unwrap().chord);
                 assert!(
                     (a.s_minus - b.s_minus).abs() < 1e-15 && (a.s_plus - b.s_plus).abs() < 1e-15
                 );
             } else {
-                assert_eq!(plane.slab_chord_from(&view, &seg), want, "from {view_at}");
+                assert_eq!(view.slab_chord(&seg), want, "from {view_at}");
             }
             for bad in [0.0, -r, f64::NAN, f64::INFINITY] {
-                assert_eq!(
-                    plane.slab_chord_from(&plane.viewpoint(view_at, bad), &seg),
-                    None
-                );
+                assert_eq!(plane.viewpoint(view_at, bad).slab_chord(&seg), None);
             }
         }
         let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0), r);
-        assert_eq!(plane.slab_chord_from(&nan, &seg), plane.slab_chord(&seg, r));
+        assert_eq!(nan.slab_chord(&seg), plane.slab_chord(&seg, r));
     }
 
     #[test]

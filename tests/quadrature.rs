@@ -468,8 +468,8 @@ proptest! {
         let got = plane.slab_chord(&seg, r);
         check_chord(&region, &seg, got.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0 * d], "slab_chord")?;
         // The same chord from the segment's origin as a precomputed viewpoint.
-        let viewed = plane.slab_chord_from(&plane.viewpoint(o, r), &seg);
-        check_chord(&region, &seg, viewed.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0 * d], "slab_chord_from")?;
+        let viewed = plane.viewpoint(o, r).slab_chord(&seg);
+        check_chord(&region, &seg, viewed.map(|c| (c.chord.s_minus, c.chord.s_plus)), &[t0 * d], "Viewpoint::slab_chord")?;
         if let Some(sc) = got {
             let s = sc.chord.lerp(0.5);
             let want = region.coords(seg.at(s));
@@ -506,8 +506,8 @@ proptest! {
         let x0 = p + a * coords.0 + b * coords.1 + DVec3::Z * (height * r);
         let o = x0 - w * t0;
         let seg = Segment::new(o, w, 0.0, t0 + fwd).unwrap();
-        let viewed = plane.slab_chord_from(&plane.viewpoint(o, r), &seg);
-        for (got, name) in [(plane.slab_chord(&seg, r), "slab_chord parallel"), (viewed, "slab_chord_from parallel")] {
+        let viewed = plane.viewpoint(o, r).slab_chord(&seg);
+        for (got, name) in [(plane.slab_chord(&seg, r), "slab_chord parallel"), (viewed, "Viewpoint::slab_chord parallel")] {
             if height.abs() > 1.0 {
                 prop_assert!(got.is_none(), "{name}: ray outside the slab (h = {} r) got {got:?}", bits(height));
             }

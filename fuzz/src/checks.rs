@@ -919,11 +919,11 @@ fn check_slab_one(
     let seg = sc.segment()?;
     let slab = plane.slab_chord(&seg, case.r);
     // The same chord from the segment's origin as a viewpoint (a pinhole camera's).
-    let viewed = plane.slab_chord_from(&plane.viewpoint(seg.origin(), case.r), &seg);
+    let viewed = plane.viewpoint(seg.origin(), case.r).slab_chord(&seg);
     if !(case.r > 0.0 && case.r.is_finite()) {
         assert!(
             slab.is_none() && viewed.is_none(),
-            "slab_chord or slab_chord_from accepted r = {:?}\n{case:?}",
+            "slab_chord or Viewpoint::slab_chord accepted r = {:?}\n{case:?}",
             case.r
         );
         return None;
@@ -961,7 +961,7 @@ fn check_slab_one(
         judge,
     );
     check_chord(
-        "slab_chord_from",
+        "Viewpoint::slab_chord",
         case,
         sc,
         viewed.map(|s| s.chord),
@@ -2965,7 +2965,7 @@ pub fn check_qb1d(case: &PlaneEstCase) {
 }
 
 /// [`check_qb1d`] for `qb1d` itself or (`from_view`) for `qb1d_from` with the plane
-/// viewed from the segment's origin, whose chord must then be `slab_chord_from`'s.
+/// viewed from the segment's origin, whose chord must then be `Viewpoint::slab_chord`'s.
 fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
     let Some(seg) = case.seg.segment() else {
         return;
@@ -2999,7 +2999,7 @@ fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
     let queries = queries.into_inner();
     let u_ok = !u.is_empty() && u.iter().all(|u| (0.0..1.0).contains(u));
     let slab = match from_view {
-        true => (plane.frame()).slab_chord_from(&plane.frame().viewpoint(seg.origin(), r), &seg),
+        true => plane.frame().viewpoint(seg.origin(), r).slab_chord(&seg),
         false => plane.frame().slab_chord(&seg, r),
     };
     let Some(c) = c else {

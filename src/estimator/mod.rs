@@ -27,7 +27,7 @@
 //! For segments that share their origin (a pinhole camera's rays), [`qb1d_from`] takes
 //! a [`PlaneView`] formed once per plane ([`PhotonPlane::view_from`]: the plane's
 //! coordinates of that point, its edge frame and `1/2r`) and does per segment only the
-//! rates, three reciprocals, the clipping and one `exp`.
+//! rates, three reciprocals and the clipping before the chord integral.
 
 use glam::DVec3;
 

@@ -225,6 +225,11 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     /// The plane blurred by `r` seen from the point `o`: what every camera segment
     /// starting there shares, formed once, for [`qb1d_from`] (a pinhole camera forms
     /// one per plane and reuses it for all its rays).
+    ///
+    /// # Numerics
+    ///
+    /// The viewpoint's ([`Parallelogram::viewpoint`]); a bad `r` is kept as given (its
+    /// queries are `None`, as `qb1d`'s are).
     #[inline]
     #[must_use]
     pub fn view_from(&self, o: DVec3, r: f64) -> PlaneView<'_, D> {
@@ -294,8 +299,9 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
 ///
 /// # Numerics
 ///
-/// `None` if the segment misses the slab, `r` is not positive, `u` is empty or leaves
-/// `[0, 1)`, or the value overflows. A segment parallel to the plane gets all of its
+/// `None` if the segment misses the slab, `r` is not positive (or so small, below
+/// 2.8e-309, that `1/2r` overflows), `u` is empty or leaves `[0, 1)`, or the value
+/// overflows. A segment parallel to the plane gets all of its
 /// range inside the slab or none.
 #[inline]
 pub fn qb1d<P: Phase, D: EdgeDepths>(
@@ -362,7 +368,7 @@ impl EdgeFrame {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlaneView<'a, D: EdgeDepths = AnyEdges> {
     plane: &'a PhotonPlane<D>,
-    view: Viewpoint,
+    view: Viewpoint<'a>,
     edges: EdgeFrame,
     inv_width: f64,
 }
@@ -377,13 +383,34 @@ impl<D: EdgeDepths> PlaneView<'_, D> {
 }
 
 /// [`qb1d`] for a segment from the point a plane is viewed from
-/// ([`PhotonPlane::view_from`]): the chord from [`Parallelogram::slab_chord_from`],
+/// ([`PhotonPlane::view_from`]): the chord from [`Viewpoint::slab_chord`],
 /// the edge frame from the view, the rest as `qb1d`.
 ///
 /// # Numerics
 ///
 /// As [`qb1d`]; the chord has `slab_chord`'s accuracy (it is `slab_chord`'s own
 /// wherever the viewpoint cannot give it as accurately, or `seg` does not start there).
+///
+/// ```
+/// use glam::DVec3;
+/// use photon_kernels::control_variate::ChordSampling;
+/// use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d, qb1d_from};
+/// use photon_kernels::geometry::Segment;
+/// use photon_kernels::phase::Isotropic;
+/// let fog = Medium::new(0.5, 0.1, Isotropic).unwrap();
+/// let plane =
+///     PhotonPlane::short(DVec3::ZERO, Edge::short(DVec3::X, 1.0), Edge::short(DVec3::Y, 1.0), 1.0)
+///         .unwrap();
+/// let camera = DVec3::new(0.3, 0.4, 2.0);
+/// let view = plane.view_from(camera, 0.01);
+/// let cv = ChordSampling::ControlVariate;
+/// for target in [DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.9, 0.2, 0.0)] {
+///     let ray = Segment::new(camera, (target - camera).normalize(), 0.0, 5.0).unwrap();
+///     let one = qb1d(&fog, &plane, &ray, 0.01, &[0.5], cv, |_, _, _| true).unwrap();
+///     let many = qb1d_from(&fog, &view, &ray, &[0.5], cv, |_, _, _| true).unwrap();
+///     assert!((one.value - many.value).abs() <= 1e-13 * one.value);
+/// }
+/// ```
 #[inline]
 pub fn qb1d_from<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,
@@ -394,7 +421,7 @@ pub fn qb1d_from<P: Phase, D: EdgeDepths>(
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let plane = view.plane;
-    let slab = plane.frame.slab_chord_from(&view.view, seg)?;
+    let slab = view.view.slab_chord(seg)?;
     let (edges, inv_width) = (view.edges, view.inv_width);
     qb1d_on(
         medium, plane, edges, slab, seg, inv_width, u, sampling, visible,

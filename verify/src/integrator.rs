@@ -823,9 +823,10 @@ fn volume<P: Phase + Send + Sync>(
     if !prims.planes.is_empty() {
         let blurred = settings.estimator == Estimator::Qb1d;
         let info = &prims.plane_info;
-        // The segments of a tile start at the camera: each plane's view of it (for
-        // qb1d), colour and blockers are formed once per tile (`slab_chord_from` checks
-        // the origin per segment).
+        // Per tile entry, each plane's view of the camera (for qb1d), colour and
+        // blockers are formed once. The view serves the segments that start at the
+        // camera (all of them when the camera is in an unbounded medium); others, such
+        // as a ray's later medium intervals, get `slab_chord`'s chord from it instead.
         let camera = segs.first().map_or(DVec3::ZERO, |s| s.origin());
         prims.planes.for_each_candidate_prepared(
             tile,
@@ -834,7 +835,7 @@ fn volume<P: Phase + Send + Sync>(
                 let view = blurred.then(|| q.view_from(camera, r));
                 let blockers = info.blockers(i);
                 let in_plane = match blockers {
-                    Blockers::Triangles(ids) => Some(InPlaneBlockers::new(scene, q, ids)),
+                    Blockers::Triangles(ids) => InPlaneBlockers::new(scene, q, ids),
                     _ => None,
                 };
                 (view, info.group(i).chroma, blockers, in_plane)

@@ -205,6 +205,10 @@ impl<'a> Blockers<'a> {
 /// inclusive — the ray–triangle test's own conditions, read in the plane. So this is
 /// the same exact test as [`Blockers::visible`] on the list, up to rounding (a
 /// triangle in the plane, or crossing it along a ray's direction, blocks neither).
+/// They differ on sets of measure zero: rays that start exactly on the edges `α = 0`
+/// or `α = 1` (where the 3D test rounds either way as well), and a triangle that
+/// touches the plane at one vertex only (not listed here; the 3D test's edges are
+/// inclusive).
 #[derive(Clone, Copy, Debug)]
 pub struct InPlaneBlockers<'a> {
     plane: &'a Plane,
@@ -224,8 +228,12 @@ struct Crossing {
 }
 
 impl<'a> InPlaneBlockers<'a> {
-    /// The crossings of the triangles `ids` (at most [`MAX_BLOCKERS`]) with `plane`.
-    pub fn new(scene: &Scene, plane: &'a Plane, ids: &[u32]) -> Self {
+    /// The crossings of the triangles `ids` with `plane`; `None` for a list longer
+    /// than [`MAX_BLOCKERS`] (a plane's own lists never are).
+    pub fn new(scene: &Scene, plane: &'a Plane, ids: &[u32]) -> Option<Self> {
+        if ids.len() > MAX_BLOCKERS {
+            return None;
+        }
         let f = plane.frame();
         let mut out = Self {
             plane,
@@ -233,13 +241,13 @@ impl<'a> InPlaneBlockers<'a> {
             len: 0,
             crossings: [Crossing::default(); MAX_BLOCKERS],
         };
-        for &t in ids.iter().take(MAX_BLOCKERS) {
+        for &t in ids {
             if let Some(c) = crossing(plane, &scene.triangles[t as usize]) {
                 out.crossings[out.len] = c;
                 out.len += 1;
             }
         }
-        out
+        Some(out)
     }
 
     /// Whether the plane's shadow ray from `origin` (on edge `a`) for `dist` along `w_b`

@@ -1057,7 +1057,8 @@ fn plane_blocker_lists_agree_with_the_bvh() {
                     "{name}: plane {i}, ray from {o:?} along {w:?} for {t}: list {list}, BVH {bvh}"
                 );
                 if let Blockers::Triangles(ids) = blockers {
-                    let in_plane = !InPlaneBlockers::new(&s, q, ids).visible(o, t);
+                    let list = InPlaneBlockers::new(&s, q, ids).expect("a plane's own list");
+                    let in_plane = !list.visible(o, t);
                     in_plane_blocked += u64::from(in_plane);
                     assert_eq!(
                         in_plane, bvh,
