@@ -470,16 +470,10 @@ impl Parallelogram {
         self.normal.cross(self.dual_a) * self.area
     }
 
-    /// `(|a|², |b|²) / |a × b|²`: the squared lengths of the dual vectors `dual_b` and
-    /// `dual_a`, from which edge lengths follow without rebuilding the edges.
-    #[inline]
-    #[must_use]
-    pub fn dual_lengths_squared(&self) -> (f64, f64) {
-        (self.dual_b.length_squared(), self.dual_a.length_squared())
-    }
-
     /// The dual vectors `(dual_a, dual_b)`, `α = (x − p)·dual_a`, `β = (x − p)·dual_b`:
-    /// `|dual_a| = |b| / |a × b|` and `|dual_b| = |a| / |a × b|`.
+    /// `|dual_a| = |b| / |a × b|` and `|dual_b| = |a| / |a × b|`, from which edge
+    /// lengths follow without rebuilding the edges (their squares leave f64 for an
+    /// edge below about 1e-154 beside a long one: see `PhotonPlane::area_jacobian`).
     #[inline]
     #[must_use]
     pub fn duals(&self) -> (DVec3, DVec3) {

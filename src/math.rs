@@ -65,22 +65,34 @@ pub use imp::*;
 #[inline(always)]
 pub(crate) fn length(v: glam::DVec3) -> f64 {
     let l2 = v.length_squared();
-    if (f64::MIN_POSITIVE..=f64::MAX).contains(&l2) {
+    if is_normal_square(l2) {
         sqrt(l2)
     } else {
         scaled_length(v)
     }
 }
 
+/// Whether a squared length is a normal finite number, so that its square root is the
+/// length to an ulp (else the square under- or overflowed).
+#[inline(always)]
+pub(crate) fn is_normal_square(l2: f64) -> bool {
+    (f64::MIN_POSITIVE..=f64::MAX).contains(&l2)
+}
+
 #[cold]
 #[inline(never)]
 fn scaled_length(v: glam::DVec3) -> f64 {
+    // 0, ∞ or NaN components: the plain form gives that value.
+    split_length(v).map_or_else(|| sqrt(v.length_squared()), |(m, unit)| m * unit)
+}
+
+/// `|v|` as `m · |v / m|` with `m` the largest component magnitude: `(m, |v / m|)`,
+/// the second in `[1, √3]`, for lengths (or products of lengths) whose squares would
+/// leave the normal range; `None` where `m` is 0, infinite or NaN.
+#[inline]
+pub(crate) fn split_length(v: glam::DVec3) -> Option<(f64, f64)> {
     let m = v.abs().max_element();
-    if !(m > 0.0 && m < f64::INFINITY) {
-        // 0, ∞ or NaN: the plain form gives that value.
-        return sqrt(v.length_squared());
-    }
-    m * sqrt((v / m).length_squared())
+    (m > 0.0 && m < f64::INFINITY).then(|| (m, sqrt((v / m).length_squared())))
 }
 
 /// The largest `|x|` that [`exp`] reduces itself: `e^x` is then a normal double

@@ -191,8 +191,7 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     fn inv_area_jacobian(&self) -> f64 {
         let (dual_a, dual_b) = self.frame.duals();
         let (la2, lb2) = (dual_a.length_squared(), dual_b.length_squared());
-        let normal = |x: f64| (f64::MIN_POSITIVE..=f64::MAX).contains(&x);
-        if normal(la2) && normal(lb2) {
+        if math::is_normal_square(la2) && math::is_normal_square(lb2) {
             (self.frame.area() * math::sqrt(lb2)) * math::sqrt(la2)
         } else {
             inv_area_jacobian_scaled(self.frame.area(), dual_a, dual_b)
@@ -335,12 +334,10 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
 #[cold]
 #[inline(never)]
 fn inv_area_jacobian_scaled(area: f64, dual_a: DVec3, dual_b: DVec3) -> f64 {
-    let (ma, mb) = (dual_a.abs().max_element(), dual_b.abs().max_element());
-    if !(ma > 0.0 && mb > 0.0) {
-        return area * math::sqrt(dual_a.length_squared() * dual_b.length_squared());
+    match (math::split_length(dual_a), math::split_length(dual_b)) {
+        (Some((ma, la)), Some((mb, lb))) => ((area * ma) * mb) * (la * lb),
+        _ => area * math::sqrt(dual_a.length_squared() * dual_b.length_squared()),
     }
-    let (ua, ub) = (dual_a / ma, dual_b / mb);
-    ((area * ma) * mb) * (math::sqrt(ua.length_squared()) * math::sqrt(ub.length_squared()))
 }
 
 /// The plane's edge vectors and Jacobian as the estimators use them.
