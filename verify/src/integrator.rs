@@ -21,7 +21,7 @@ use photon_kernels::transmittance::{sample_chord, sample_free_flight, transmitta
 use rayon::prelude::*;
 
 use crate::photon::{
-    self, Blockers, Coverage, InPlaneBlockers, Needs, Orders, PhotonMap, PlaneStore, Stored,
+    self, Blockers, Coverage, Needs, Orders, PhotonMap, PlaneStore, ShadowTest, Stored,
     TraceSettings, TraceStats,
 };
 use crate::query::{PrimitiveIndex, Projection, TILE, TILE_PIXELS, pixel_bit};
@@ -833,22 +833,12 @@ fn volume<P: Phase + Send + Sync>(
             segs,
             |i, q| {
                 let view = blurred.then(|| q.view_from(camera, r));
-                let blockers = info.blockers(i);
-                let in_plane = match blockers {
-                    Blockers::Triangles(ids) => InPlaneBlockers::new(scene, q, ids),
-                    _ => None,
-                };
-                (view, info.group(i).chroma, blockers, in_plane)
+                let shadows = ShadowTest::plane(scene, q, info.blockers(i));
+                (view, info.group(i).chroma, shadows)
             },
-            |_, q, (view, chroma, blockers, in_plane), k| {
+            |_, q, (view, chroma, shadows), k| {
                 evals += 1;
-                let visible = |o: DVec3, w: DVec3, t: f64| match in_plane {
-                    Some(list) => {
-                        rays += 1;
-                        list.visible(o, t)
-                    }
-                    None => shadow_test(scene, *blockers, &mut rays, &mut skipped)(o, w, t),
-                };
+                let visible = shadow_test(scene, shadows, &mut rays, &mut skipped);
                 let c = match view {
                     Some(view) => {
                         let u = [rngs[batch.pixel[k]].uniform()];
@@ -868,7 +858,8 @@ fn volume<P: Phase + Send + Sync>(
             .volumes
             .for_each_candidate_batch(tile, segs, |_, v, k| {
                 evals += 1;
-                let visible = shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
+                let shadows = ShadowTest::Blockers(volume_blockers(v));
+                let visible = shadow_test(scene, &shadows, &mut rays, &mut skipped);
                 let u = [rngs[batch.pixel[k]].uniform()];
                 if let Some(c) = vb(kmedium, &v.prim, &segs[k], &u, sampling, visible) {
                     out[k] += v.power() * c.value;
@@ -881,8 +872,8 @@ fn volume<P: Phase + Send + Sync>(
                     let y = seg.at(camera.0);
                     prims.volumes.for_each_at_point(y, |_, v| {
                         evals += 1;
-                        let visible =
-                            shadow_test(scene, volume_blockers(v), &mut rays, &mut skipped);
+                        let shadows = ShadowTest::Blockers(volume_blockers(v));
+                        let visible = shadow_test(scene, &shadows, &mut rays, &mut skipped);
                         if let Some(c) = vp0d(kmedium, &v.prim, seg, camera, visible) {
                             out[k] += v.power() * c.value;
                         }
@@ -906,22 +897,23 @@ fn volume_blockers(v: &Stored<photon_kernels::estimator::PhotonVolume>) -> Block
     }
 }
 
-/// The visibility closure of a plane or volume sample ([`Blockers::visible`]: an exact
-/// shadow ray through the BVH or against the only triangles that can block it, or none
-/// at all for a primitive whose bounds touch no geometry), counting rays and skips.
+/// The visibility closure of a plane or volume sample ([`ShadowTest::visible`]: an
+/// exact shadow ray through the BVH, against the only triangles that can block it (for
+/// a plane, in its own coordinates), or none at all for a primitive whose bounds touch
+/// no geometry), counting rays and skips.
 fn shadow_test<'a>(
     scene: &'a Scene,
-    blockers: Blockers<'a>,
+    shadows: &'a ShadowTest<'a>,
     rays: &'a mut u64,
     skipped: &'a mut u64,
 ) -> impl FnMut(DVec3, DVec3, f64) -> bool + 'a {
     move |p, d, dist| {
-        if blockers.any() {
+        if shadows.any() {
             *rays += 1;
         } else {
             *skipped += 1;
         }
-        blockers.visible(scene, p, d, dist)
+        shadows.visible(scene, p, d, dist)
     }
 }
 

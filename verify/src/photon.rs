@@ -196,6 +196,49 @@ impl<'a> Blockers<'a> {
     }
 }
 
+/// What one primitive's shadow rays are tested against, formed once per batch: its
+/// [`Blockers`], or for a plane with a triangle list that list read in the plane
+/// ([`InPlaneBlockers`]).
+// Formed once per tile entry on the stack and read by reference: boxing the list
+// would allocate per entry.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug)]
+pub enum ShadowTest<'a> {
+    /// The blockers as listed (no list, a list, or the scene).
+    Blockers(Blockers<'a>),
+    /// A plane's list, in the plane's coordinates.
+    InPlane(InPlaneBlockers<'a>),
+}
+
+impl<'a> ShadowTest<'a> {
+    /// The test for `plane`'s shadow rays: in its own coordinates where `blockers` is a
+    /// list, else `blockers` itself.
+    pub fn plane(scene: &Scene, plane: &'a Plane, blockers: Blockers<'a>) -> Self {
+        match blockers {
+            Blockers::Triangles(ids) => InPlaneBlockers::new(scene, plane, ids)
+                .map_or(Self::Blockers(blockers), Self::InPlane),
+            _ => Self::Blockers(blockers),
+        }
+    }
+
+    /// Whether a shadow ray must be tested at all.
+    pub fn any(&self) -> bool {
+        match self {
+            Self::Blockers(b) => b.any(),
+            Self::InPlane(_) => true,
+        }
+    }
+
+    /// Whether the shadow ray from `origin` along the unit `dir` for `dist` is
+    /// unblocked ([`Blockers::visible`], [`InPlaneBlockers::visible`]).
+    pub fn visible(&self, scene: &Scene, origin: DVec3, dir: DVec3, dist: f64) -> bool {
+        match self {
+            Self::Blockers(b) => b.visible(scene, origin, dir, dist),
+            Self::InPlane(list) => list.visible(origin, dist),
+        }
+    }
+}
+
 /// A plane's listed blockers where they cross its plane, in its coordinates `(α, β)`,
 /// for the many shadow rays of one batch (formed once per plane and image tile).
 ///
