@@ -673,30 +673,39 @@ fn a_typo_in_a_shape_key_names_file_line_and_field() {
         + "\n[[shape]]\nname = \"floor\"\ntype = \"quad\"\norigin = [0.0, -1.0, 0.0]\n\
            edge_a = [0.0, 0.0, 1.0]\nedge_b = [1.0, 0.0, 0.0]\nalbdo = [0.5, 0.5, 0.5]\n";
     assert_eq!(text.lines().nth(23), Some("albdo = [0.5, 0.5, 0.5]"));
-    std::fs::write(&path, &text).expect("write scene");
-    let path = path.to_string_lossy().into_owned();
-    let msg = Scene::load(&path).err().expect("refused").to_string();
-    let line: Option<usize> = msg
-        .strip_prefix(&format!("{path}:"))
-        .and_then(|rest| rest.split(':').next())
-        .and_then(|l| l.parse().ok());
+    let (msg, line) = refusal(&path, &text);
     assert!(line.is_some_and(|l| (18..=24).contains(&l)), "{msg}");
     assert!(msg.contains("albdo"), "{msg}");
 }
 
+/// Writes `text` to `path` and loads it, which must fail: the message and the line it
+/// names after `path:`.
+fn refusal(path: &std::path::Path, text: &str) -> (String, Option<usize>) {
+    std::fs::write(path, text).expect("write scene");
+    let path = path.to_string_lossy().into_owned();
+    let msg = Scene::load(&path).err().expect("refused").to_string();
+    let line = msg
+        .strip_prefix(&format!("{path}:"))
+        .and_then(|rest| rest.split(':').next())
+        .and_then(|l| l.parse().ok());
+    (msg, line)
+}
+
 /// Every built-in scene loads (`searchlight`'s spot light did not: a `Spanned` field
-/// inside the internally tagged light enum), as does its exported text.
+/// inside the internally tagged light enum), as does what `export` writes of it.
 #[test]
 fn every_built_in_scene_loads() {
-    for (name, _, text) in photon_verify::scene::BUILTIN {
+    for (name, _, _) in photon_verify::scene::BUILTIN {
         let scene = Scene::load(name);
         assert!(
             scene.is_ok(),
             "{name}: {}",
             scene.err().map(|e| e.to_string()).unwrap_or_default()
         );
+        let out = cli(&["export", name]);
+        assert!(out.status.success(), "export {name}: {}", stderr(&out));
         let path = scratch("scenes").join(format!("exported-{name}.toml"));
-        std::fs::write(&path, text).expect("write scene");
+        std::fs::write(&path, &out.stdout).expect("write scene");
         let again = Scene::load(&path.to_string_lossy());
         assert!(again.is_ok(), "{name} as a file: {:?}", again.err());
     }
@@ -712,13 +721,7 @@ fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
         + "\n[[light]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\ndirection = [0.0, -1.0, 0.0]\n\
            cone_angle = 120.0\nintensity = [1.0, 1.0, 1.0]\n";
     assert_eq!(text.lines().nth(21), Some("cone_angle = 120.0"));
-    std::fs::write(&path, &text).expect("write scene");
-    let path = path.to_string_lossy().into_owned();
-    let msg = Scene::load(&path).err().expect("refused").to_string();
-    let line: Option<usize> = msg
-        .strip_prefix(&format!("{path}:"))
-        .and_then(|rest| rest.split(':').next())
-        .and_then(|l| l.parse().ok());
+    let (msg, line) = refusal(&path, &text);
     assert!(line.is_some_and(|l| (18..=22).contains(&l)), "{msg}");
     assert!(msg.contains("cone_angle") && msg.contains("120"), "{msg}");
 }
