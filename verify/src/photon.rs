@@ -310,16 +310,14 @@ impl<'a> InPlaneBlockers<'a> {
 /// extent: no shadow ray can cross it).
 fn crossing(plane: &Plane, t: &crate::scene::Triangle) -> Option<Crossing> {
     let f = plane.frame();
-    let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
-    let h = v.map(|p| f.coordinates(p).2);
+    let (v, h) = vertex_heights(f, t);
     let mut ends = [(0.0, 0.0); 3];
     let mut k = 0;
     for i in 0..3 {
-        let j = (i + 1) % 3;
         let x = if h[i] == 0.0 {
             v[i]
-        } else if h[i] * h[j] < 0.0 {
-            v[i] + (v[j] - v[i]) * (h[i] / (h[i] - h[j]))
+        } else if let Some(x) = edge_at_height(&v, &h, i, (i + 1) % 3, 0.0) {
+            x
         } else {
             continue;
         };
@@ -341,6 +339,22 @@ fn crossing(plane: &Plane, t: &crate::scene::Triangle) -> Option<Crossing> {
         beta_lo: lo.1,
         slope: (hi.1 - lo.1) / (hi.0 - lo.0),
     })
+}
+
+/// A triangle's vertices and their heights `(x − p)·n̂` above the plane of `f`.
+fn vertex_heights(
+    f: &photon_kernels::geometry::Parallelogram,
+    t: &crate::scene::Triangle,
+) -> ([DVec3; 3], [f64; 3]) {
+    let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
+    (v, v.map(|p| f.coordinates(p).2))
+}
+
+/// Where the triangle edge from `v[a]` to `v[b]` (heights `h`) crosses the height
+/// `level`, strictly between its ends.
+fn edge_at_height(v: &[DVec3; 3], h: &[f64; 3], a: usize, b: usize, level: f64) -> Option<DVec3> {
+    let (ha, hb) = (h[a] - level, h[b] - level);
+    (ha * hb < 0.0).then(|| v[a] + (v[b] - v[a]) * (ha / (h[a] - h[b])))
 }
 
 /// Longest triangle list kept per plane; a plane touching more triangles traces its
@@ -880,7 +894,6 @@ fn plane_blockers(scene: &Scene, plane: &Plane) -> TracedBlockers {
     let (lo, hi) = bounds(&corners);
     let scale = lo.abs().max(hi.abs()).max_element().max(1e-300);
     let m = 1e-9 * scale;
-    let n = f.normal();
     let bounded = scene.medium.is_some_and(|m| m.bounded);
     let mut found = TracedBlockers {
         len: 0,
@@ -891,8 +904,7 @@ fn plane_blockers(scene: &Scene, plane: &Plane) -> TracedBlockers {
             return false;
         }
         let t = &scene.triangles[i as usize];
-        let v = [t.p0, t.p0 + t.e1, t.p0 + t.e2];
-        let d = v.map(|p| (p - f.origin()).dot(n));
+        let (v, d) = vertex_heights(f, t);
         if d.iter().all(|&d| d > m) || d.iter().all(|&d| d < -m) {
             return false;
         }
@@ -912,12 +924,11 @@ fn plane_blockers(scene: &Scene, plane: &Plane) -> TracedBlockers {
             if d[a].abs() <= m {
                 pts.push(v[a]);
             }
-            for level in [-m, m] {
-                if (d[a] - level) * (d[b] - level) < 0.0 {
-                    let s = (d[a] - level) / (d[a] - d[b]);
-                    pts.push(v[a] + (v[b] - v[a]) * s);
-                }
-            }
+            pts.extend(
+                [-m, m]
+                    .into_iter()
+                    .filter_map(|l| edge_at_height(&v, &d, a, b, l)),
+            );
         }
         if pts.is_empty() {
             return true; // cannot happen with the sign test above; stay conservative
