@@ -158,8 +158,11 @@ pub fn settings(scene: &Scene, a: &EstimatorArgs) -> Result<Settings, String> {
         Some(s) => parse_orders(s)?,
         None => Orders::ALL,
     };
-    if scene.medium.is_some_and(|m| !m.is_grey()) && estimator != Estimator::Pt {
-        return Err("chromatic (RGB) media are not supported by the photon estimators yet; use a grey medium or --estimator pt".into());
+    if scene.medium.is_some_and(|m| !m.is_grey()) && estimator != Estimator::Pt && a.photons < 3 {
+        return Err(format!(
+            "a chromatic medium needs at least 3 photon paths a pass (one per colour channel), got --photons {}",
+            a.photons
+        ));
     }
     Ok(Settings {
         estimator,

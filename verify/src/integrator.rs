@@ -442,14 +442,14 @@ impl<'a> Pass<'a> {
         stop: &AtomicBool,
     ) -> Option<Vec<DVec3>> {
         match m.hg() {
-            Some(hg) => self.render_tiles_in(&kernel_medium(m, hg), camera_inside, stop),
-            None => self.render_tiles_in(&kernel_medium(m, Isotropic), camera_inside, stop),
+            Some(hg) => self.render_tiles_in(&Media::new(m, hg), camera_inside, stop),
+            None => self.render_tiles_in(&Media::new(m, Isotropic), camera_inside, stop),
         }
     }
 
     fn render_tiles_in<P: Phase + Send + Sync>(
         &self,
-        medium: &KMedium<P>,
+        medium: &Media<P>,
         camera_inside: bool,
         stop: &AtomicBool,
     ) -> Option<Vec<DVec3>> {
@@ -588,8 +588,16 @@ fn pixel(
         return if settings.volume_only {
             DVec3::ZERO
         } else {
-            let vacuum = KMedium::new(0.0, 0.0, Isotropic).expect("vacuum");
-            surface(scene, settings, &vacuum, origin, dir, 1.0, None, rng)
+            surface(
+                scene,
+                settings,
+                &Media::vacuum(),
+                origin,
+                dir,
+                DVec3::ONE,
+                None,
+                rng,
+            )
         };
     };
     // The one dispatch on the phase function: everything below is generic over it.
@@ -598,7 +606,7 @@ fn pixel(
         Some(hg) => pixel_in(
             scene,
             settings,
-            &kernel_medium(&m, hg),
+            &Media::new(&m, hg),
             args,
             rng,
             intervals,
@@ -607,7 +615,7 @@ fn pixel(
         None => pixel_in(
             scene,
             settings,
-            &kernel_medium(&m, Isotropic),
+            &Media::new(&m, Isotropic),
             args,
             rng,
             intervals,
@@ -616,9 +624,97 @@ fn pixel(
     }
 }
 
-/// The kernels' medium for the scene's (grey, validated) medium.
-fn kernel_medium<P: Phase>(m: &crate::scene::Medium, phase: P) -> KMedium<P> {
-    KMedium::new(m.sigma_s.x, m.sigma_a.x, phase).expect("validated when loading")
+/// The kernels' media of the scene's medium, one per colour channel (the three equal in
+/// a grey medium).
+///
+/// A chromatic medium is rendered one channel per path: photon paths as
+/// [`photon::path_channel`] says, and each primitive is evaluated with its own
+/// channel's medium; a path traced from the camera (`pt`, and every estimator's surface
+/// component) carries a channel drawn uniformly, its radiance in that channel times 3
+/// ([`Media::hero`]). What the camera ray itself does is done in all channels at once:
+/// its transmittance per channel, and for `pp3d` and `vp0d` one camera distance
+/// sampled with the least extinction `σ̄` of the channels, whose weight in channel `c`,
+/// `Tr_c(s) / p(s) = ∫Tr̄ · e^{−(σ_c − σ̄) s}`, is at most `∫Tr̄` (a larger `σ̄` would
+/// let it grow without bound). In a grey medium every factor here is exactly 1 and no
+/// random number is drawn: the images are those of a one-channel renderer.
+struct Media<P: Phase> {
+    channels: [KMedium<P>; 3],
+    grey: bool,
+    /// The least `σ_t` of the channels.
+    sigma_sample: f64,
+}
+
+impl<P: Phase> Media<P> {
+    /// The media of the scene's (validated) medium.
+    fn new(m: &crate::scene::Medium, phase: P) -> Self {
+        let channels = std::array::from_fn(|c| {
+            KMedium::new(m.sigma_s[c], m.sigma_a[c], phase).expect("validated when loading")
+        });
+        Self {
+            channels,
+            grey: m.is_grey(),
+            sigma_sample: m.sigma_t().min_element(),
+        }
+    }
+
+    /// Channel `c`'s medium.
+    #[inline]
+    fn of(&self, c: u8) -> &KMedium<P> {
+        &self.channels[usize::from(c)]
+    }
+
+    /// The camera transmittance over a distance `t`, per channel.
+    fn transmittance(&self, t: f64) -> DVec3 {
+        DVec3::from_array(self.channels.map(|m| {
+            transmittance(m.sigma_t(), t).expect("a validated medium over a finite distance")
+        }))
+    }
+
+    /// A camera distance on `[0, s_max)` sampled ∝ `Tr` with the least extinction, and
+    /// its weight `Tr_c(s) / p(s)` per channel.
+    fn sample_camera(&self, s_max: f64, u: f64) -> Option<(f64, DVec3)> {
+        let (s, weight) = sample_chord(self.sigma_sample, 0.0, s_max, u)?;
+        let tilt = |m: &KMedium<P>| {
+            if self.grey {
+                1.0
+            } else {
+                (-(m.sigma_t() - self.sigma_sample) * s).exp()
+            }
+        };
+        Some((
+            s,
+            DVec3::from_array(self.channels.each_ref().map(tilt)) * weight,
+        ))
+    }
+
+    /// The channel a path from the camera carries: `None` (all of them) in a grey
+    /// medium, else one drawn uniformly from `rng`.
+    fn hero(&self, rng: &mut Rng) -> Option<u8> {
+        (!self.grey).then(|| ((rng.uniform() * 3.0) as u8).min(2))
+    }
+
+    /// The medium a path of channel `hero` is traced in, and what turns its radiance
+    /// into the estimate of all channels: `v` itself for all channels, else channel
+    /// `hero` times 3.
+    fn for_path(&self, hero: Option<u8>) -> (&KMedium<P>, impl Fn(DVec3) -> DVec3) {
+        let c = hero.unwrap_or(0);
+        (self.of(c), move |v: DVec3| match hero {
+            Some(c) => crate::scene::only_channel(v, usize::from(c), 3.0),
+            None => v,
+        })
+    }
+}
+
+impl Media<Isotropic> {
+    /// No medium.
+    fn vacuum() -> Self {
+        let vacuum = KMedium::new(0.0, 0.0, Isotropic).expect("vacuum");
+        Self {
+            channels: [vacuum; 3],
+            grey: true,
+            sigma_sample: 0.0,
+        }
+    }
 }
 
 /// [`pixel`] in a medium with the phase function `P`; `args` are `pixel`'s `(prims, r,
@@ -627,7 +723,7 @@ fn kernel_medium<P: Phase>(m: &crate::scene::Medium, phase: P) -> KMedium<P> {
 fn pixel_in<P: Phase + Send + Sync>(
     scene: &Scene,
     settings: &Settings,
-    medium: &KMedium<P>,
+    medium: &Media<P>,
     (prims, r, origin, dir, inside): (Option<&Primitives>, f64, DVec3, DVec3, bool),
     rng: &mut Rng,
     intervals: &mut Vec<(f64, f64)>,
@@ -658,8 +754,8 @@ struct CameraRay {
     dir: DVec3,
     /// The indices of this ray's segments in the batch.
     segs: std::ops::Range<usize>,
-    /// The camera transmittance to the first surface.
-    tr: f64,
+    /// The camera transmittance to the first surface, per channel.
+    tr: DVec3,
     hit: Option<crate::transport::SurfaceHit>,
 }
 
@@ -669,7 +765,7 @@ impl CameraRay {
     #[allow(clippy::too_many_arguments)]
     fn new<P: Phase>(
         scene: &Scene,
-        medium: &KMedium<P>,
+        medium: &Media<P>,
         origin: DVec3,
         dir: DVec3,
         inside: bool,
@@ -677,21 +773,21 @@ impl CameraRay {
         batch: &mut Batch,
         pixel: usize,
     ) -> Self {
-        let sigma_t = medium.sigma_t();
-        // Beyond 50 optical depths the camera transmittance is below 2e-22.
+        let sigma_t = medium.sigma_sample;
+        // Beyond 50 optical depths (of the least extinct channel) the camera
+        // transmittance is below 2e-22.
         let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
         let t_max = scene.clip_distance.map_or(t_max, |d| d.min(t_max));
         let hit = scene.medium_intervals(origin, dir, t_max, inside, None, intervals);
         let first = batch.segs.len();
-        let mut tr = 1.0;
+        let mut tr = DVec3::ONE;
         for &(s0, s1) in intervals.iter() {
             if let Some(seg) = Segment::new(origin + dir * s0, dir, 0.0, s1 - s0) {
                 batch.segs.push(seg);
                 batch.pixel.push(pixel);
                 batch.tr_before.push(tr);
             }
-            tr *=
-                transmittance(sigma_t, s1 - s0).expect("a validated medium over a finite interval");
+            tr *= medium.transmittance(s1 - s0);
         }
         Self {
             origin,
@@ -708,7 +804,7 @@ impl CameraRay {
         &self,
         scene: &Scene,
         settings: &Settings,
-        medium: &KMedium<P>,
+        medium: &Media<P>,
         batch: &Batch,
         out: &[DVec3],
         rng: &mut Rng,
@@ -741,8 +837,8 @@ impl CameraRay {
 struct Batch {
     segs: Vec<Segment>,
     pixel: Vec<usize>,
-    /// The camera transmittance before each segment.
-    tr_before: Vec<f64>,
+    /// The camera transmittance before each segment, per channel.
+    tr_before: Vec<DVec3>,
 }
 
 /// The volume component along each segment of `batch` into `out` (the segments of
@@ -751,7 +847,7 @@ struct Batch {
 fn volume<P: Phase + Send + Sync>(
     scene: &Scene,
     settings: &Settings,
-    kmedium: &KMedium<P>,
+    media: &Media<P>,
     prims: Option<&Primitives>,
     r: f64,
     batch: &Batch,
@@ -766,7 +862,7 @@ fn volume<P: Phase + Send + Sync>(
         .fetch_add(segs.len() as u64, Ordering::Relaxed);
     let Some(prims) = prims else {
         for (k, seg) in segs.iter().enumerate() {
-            out[k] = pt_volume(scene, settings, kmedium, seg, &mut rngs[batch.pixel[k]]);
+            out[k] = pt_volume(scene, settings, media, seg, &mut rngs[batch.pixel[k]]);
         }
         return;
     };
@@ -782,7 +878,7 @@ fn volume<P: Phase + Send + Sync>(
     // Beams: all of bb1d, or single scattering for planes and volumes.
     prims.beams.for_each_candidate_batch(tile, segs, |_, b, k| {
         evals += 1;
-        if let Some(c) = bb1d(kmedium, &b.prim, &segs[k], kernel, r) {
+        if let Some(c) = bb1d(media.of(b.channel), &b.prim, &segs[k], kernel, r) {
             out[k] += b.power() * c.value;
         }
     });
@@ -790,11 +886,12 @@ fn volume<P: Phase + Send + Sync>(
         Estimator::Pp3d => {
             for (k, seg) in segs.iter().enumerate() {
                 let u = rngs[batch.pixel[k]].uniform();
-                if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, seg.s_max(), u) {
-                    let y = seg.at(camera.0);
-                    prims.points.for_each_at_point(y, |_, p| {
+                if let Some((s, weights)) = media.sample_camera(seg.s_max(), u) {
+                    prims.points.for_each_at_point(seg.at(s), |_, p| {
                         evals += 1;
-                        if let Some(c) = pp3d(kmedium, &p.prim, seg, camera, kernel, r) {
+                        let camera = (s, weights[usize::from(p.channel)]);
+                        let medium = media.of(p.channel);
+                        if let Some(c) = pp3d(medium, &p.prim, seg, camera, kernel, r) {
                             out[k] += p.power() * c.value;
                         }
                     });
@@ -807,10 +904,11 @@ fn volume<P: Phase + Send + Sync>(
                 .points
                 .for_each_candidate_batch(tile, segs, |_, p, k| {
                     evals += 1;
+                    let medium = media.of(p.channel);
                     let c = if is_2d {
-                        pb2d(kmedium, &p.prim, &segs[k], kernel, r)
+                        pb2d(medium, &p.prim, &segs[k], kernel, r)
                     } else {
-                        pb3d(kmedium, &p.prim, &segs[k], r)
+                        pb3d(medium, &p.prim, &segs[k], r)
                     };
                     if let Some(c) = c {
                         out[k] += p.power() * c.value;
@@ -834,17 +932,18 @@ fn volume<P: Phase + Send + Sync>(
             |i, q| {
                 let view = blurred.then(|| q.view_from(camera, r));
                 let shadows = ShadowTest::plane(scene, q, info.blockers(i));
-                (view, info.group(i).chroma, shadows)
+                let group = info.group(i);
+                (view, group.chroma, media.of(group.channel), shadows)
             },
-            |_, q, (view, chroma, shadows), k| {
+            |_, q, (view, chroma, medium, shadows), k| {
                 evals += 1;
                 let visible = shadow_test(scene, shadows, &mut rays, &mut skipped);
                 let c = match view {
                     Some(view) => {
                         let u = [rngs[batch.pixel[k]].uniform()];
-                        qb1d_from(kmedium, view, &segs[k], &u, sampling, visible)
+                        qb1d_from(*medium, view, &segs[k], &u, sampling, visible)
                     }
-                    None => qb0d(kmedium, q, &segs[k], visible),
+                    None => qb0d(*medium, q, &segs[k], visible),
                 };
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
@@ -861,20 +960,22 @@ fn volume<P: Phase + Send + Sync>(
                 let shadows = ShadowTest::Blockers(volume_blockers(v));
                 let visible = shadow_test(scene, &shadows, &mut rays, &mut skipped);
                 let u = [rngs[batch.pixel[k]].uniform()];
-                if let Some(c) = vb(kmedium, &v.prim, &segs[k], &u, sampling, visible) {
+                let medium = media.of(v.channel);
+                if let Some(c) = vb(medium, &v.prim, &segs[k], &u, sampling, visible) {
                     out[k] += v.power() * c.value;
                 }
             }),
         Estimator::Vp0d => {
             for (k, seg) in segs.iter().enumerate() {
                 let u = rngs[batch.pixel[k]].uniform();
-                if let Some(camera) = sample_chord(kmedium.sigma_t(), 0.0, seg.s_max(), u) {
-                    let y = seg.at(camera.0);
-                    prims.volumes.for_each_at_point(y, |_, v| {
+                if let Some((s, weights)) = media.sample_camera(seg.s_max(), u) {
+                    prims.volumes.for_each_at_point(seg.at(s), |_, v| {
                         evals += 1;
                         let shadows = ShadowTest::Blockers(volume_blockers(v));
                         let visible = shadow_test(scene, &shadows, &mut rays, &mut skipped);
-                        if let Some(c) = vp0d(kmedium, &v.prim, seg, camera, visible) {
+                        let camera = (s, weights[usize::from(v.channel)]);
+                        let medium = media.of(v.channel);
+                        if let Some(c) = vp0d(medium, &v.prim, seg, camera, visible) {
                             out[k] += v.power() * c.value;
                         }
                     });
@@ -922,25 +1023,28 @@ fn shadow_test<'a>(
 fn pt_volume<P: Phase>(
     scene: &Scene,
     settings: &Settings,
-    medium: &KMedium<P>,
+    media: &Media<P>,
     seg: &Segment,
     rng: &mut Rng,
 ) -> DVec3 {
+    let (medium, carried) = media.for_path(media.hero(rng));
     let Some((s, weight)) = sample_chord(medium.sigma_t(), 0.0, seg.s_max(), rng.uniform()) else {
         return DVec3::ZERO;
     };
     let y = seg.at(s);
-    trace_from(
-        scene,
-        settings,
-        medium,
-        Vertex::Medium,
-        y,
-        seg.dir(),
-        1,
-        true,
-        rng,
-    ) * (weight * medium.sigma_s())
+    carried(
+        trace_from(
+            scene,
+            settings,
+            medium,
+            Vertex::Medium,
+            y,
+            seg.dir(),
+            1,
+            true,
+            rng,
+        ) * (weight * medium.sigma_s()),
+    )
 }
 
 /// The surface component: the first surface's emission and reflected radiance, times
@@ -949,10 +1053,10 @@ fn pt_volume<P: Phase>(
 fn surface<P: Phase>(
     scene: &Scene,
     settings: &Settings,
-    medium: &KMedium<P>,
+    media: &Media<P>,
     origin: DVec3,
     dir: DVec3,
-    tr: f64,
+    tr: DVec3,
     hit: Option<crate::transport::SurfaceHit>,
     rng: &mut Rng,
 ) -> DVec3 {
@@ -973,7 +1077,8 @@ fn surface<P: Phase>(
         l += scene.materials[tri.material as usize].emission;
     }
     let inside = scene.in_medium(x);
-    let reflected = trace_from(
+    let (medium, carried) = media.for_path(media.hero(rng));
+    let reflected = carried(trace_from(
         scene,
         settings,
         medium,
@@ -983,7 +1088,7 @@ fn surface<P: Phase>(
         0,
         inside,
         rng,
-    );
+    ));
     (l + reflected) * tr
 }
 
@@ -1023,8 +1128,14 @@ fn trace_from<P: Phase>(
                 if settings.orders.contains(m)
                     && let Some(ls) = sample_light(scene, x, rng)
                 {
-                    let tr =
-                        scene.shadow_transmittance(x, ls.dir, ls.dist, inside, [None, ls.triangle]);
+                    let tr = scene.shadow_transmittance(
+                        sigma_t,
+                        x,
+                        ls.dir,
+                        ls.dist,
+                        inside,
+                        [None, ls.triangle],
+                    );
                     if tr > 0.0 {
                         let f = medium.phase().eval(ls.dir.dot(w_c)).unwrap_or(0.0);
                         // Area lights are also reached by phase sampling (below): the
@@ -1052,6 +1163,7 @@ fn trace_from<P: Phase>(
                     let cos = n.dot(ls.dir);
                     if cos > 0.0 {
                         let tr = scene.shadow_transmittance(
+                            sigma_t,
                             x,
                             ls.dir,
                             ls.dist,

@@ -20,7 +20,7 @@ use photon_kernels::transmittance::sample_free_flight;
 use rayon::prelude::*;
 
 use crate::sampling::{Rng, cosine_hemisphere};
-use crate::scene::Scene;
+use crate::scene::{Scene, only_channel};
 use crate::transport::sample_emission;
 
 /// The renderer's photon plane: both edges short (it builds no long ones), so the kernel
@@ -104,6 +104,10 @@ pub struct Stored<T> {
     pub order: u8,
     /// Whether its bounds touch scene geometry (else visibility is always 1).
     pub needs_visibility: bool,
+    /// The colour channel whose medium it was traced in ([`PathChannel`]): the kernel
+    /// evaluates it with that channel's coefficients (0 in a grey medium, where every
+    /// channel has them).
+    pub channel: u8,
 }
 
 impl<T> Stored<T> {
@@ -129,6 +133,8 @@ pub struct PlaneGroup {
     pub order: u8,
     /// Whether their bounds touch scene geometry (else visibility is always 1).
     pub needs_visibility: bool,
+    /// The colour channel they were traced in (see [`Stored::channel`]).
+    pub channel: u8,
 }
 
 /// Photon planes at the kernel's own 128 bytes each: the grey part of the power `Φ` is
@@ -389,7 +395,7 @@ impl PlaneStore {
 }
 
 /// What groups a plane while tracing: colour bits, order, visibility need.
-type PlaneKey = ([u64; 3], u8, bool);
+type PlaneKey = ([u64; 3], u8, bool, u8);
 
 /// A plane's blockers while tracing: up to [`MAX_BLOCKERS`] triangles, or (`len` above
 /// that) too many to list.
@@ -503,11 +509,14 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
                     settings.pass.wrapping_mul(2).wrapping_add(1),
                     i,
                 );
+                let channel = path_channel(scene, i, settings.paths);
                 match scene.medium.and_then(|m| m.hg()) {
-                    Some(hg) => {
-                        trace_path::<HenyeyGreenstein>(scene, hg, settings, &mut rng, &mut map)
-                    }
-                    None => trace_path::<Isotropic>(scene, Isotropic, settings, &mut rng, &mut map),
+                    Some(hg) => trace_path::<HenyeyGreenstein>(
+                        scene, hg, channel, settings, &mut rng, &mut map,
+                    ),
+                    None => trace_path::<Isotropic>(
+                        scene, Isotropic, channel, settings, &mut rng, &mut map,
+                    ),
                 }
             }
             map
@@ -536,20 +545,17 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
         blocker_ids: Vec::new(),
     };
     for (i, (key, plane, blockers)) in traced.into_iter().enumerate() {
-        let (bits, order, needs_visibility) = key;
+        let (bits, order, needs_visibility, channel) = key;
         let group = PlaneGroup {
             end: i as u32 + 1,
             chroma: DVec3::from_array(bits.map(f64::from_bits)),
             order,
             needs_visibility,
+            channel,
         };
         match store.groups.last_mut() {
             Some(g)
-                if (
-                    g.chroma.to_array().map(f64::to_bits),
-                    g.order,
-                    g.needs_visibility,
-                ) == key =>
+                if plane_key(g.chroma, g.order.into(), g.needs_visibility, g.channel) == key =>
             {
                 g.end = group.end;
             }
@@ -576,6 +582,28 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
     map
 }
 
+/// The colour channel photon path `i` of `paths` carries and the factor on its power
+/// there; `None` (all channels, factor 1) in a grey medium.
+///
+/// In a chromatic medium each path carries one channel and is traced with that
+/// channel's `σ_s`, `σ_t`, so that every primitive it builds is an ordinary
+/// one-medium primitive (short edges of decay 0, one kernel evaluation per query, 112
+/// bytes a plane) instead of one whose edges decay at three rates. Path `i` carries
+/// channel `i mod 3`, scaled by `N / n_c` with `n_c` the paths of the pass that carry
+/// channel `c`: each channel's estimate is the mean over its own paths, unbiased for
+/// any `N`, and every channel gets a third of the paths exactly (stratified, rather
+/// than a third on average). The price is colour noise: each channel has a third of
+/// the photons. A pass of fewer than 3 paths leaves a channel without any (the
+/// command line refuses it).
+pub fn path_channel(scene: &Scene, i: u64, paths: u64) -> Option<(usize, f64)> {
+    if scene.medium.is_none_or(|m| m.is_grey()) {
+        return None;
+    }
+    let c = (i % 3) as usize;
+    let carrying = (paths + 2 - c as u64) / 3;
+    Some((c, paths as f64 / carrying as f64))
+}
+
 fn to_f32(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
@@ -595,6 +623,10 @@ struct MediumSegment {
     chroma: DVec3,
     /// Medium collisions before the segment (`m_i`).
     prior: u32,
+    /// The channel the path carries ([`path_channel`]; 0 in a grey medium).
+    channel: u8,
+    /// That channel's `σ_s`.
+    sigma_s: f64,
     /// Whether the segment starts at a medium collision.
     after_collision: bool,
 }
@@ -609,17 +641,22 @@ struct Sweep {
 fn trace_path<P: Phase>(
     scene: &Scene,
     phase: P,
+    channel: Option<(usize, f64)>,
     settings: &TraceSettings,
     rng: &mut Rng,
     map: &mut PhotonMap,
 ) {
     map.stats.paths += 1;
     let Some(medium) = scene.medium else { return };
-    let sigma_t = medium.sigma_t().x;
-    let sigma_s = medium.sigma_s.x;
+    let c = channel.map_or(0, |(c, _)| c);
+    let (sigma_t, sigma_s) = (medium.sigma_t()[c], medium.sigma_s[c]);
     let (needs, orders) = (settings.needs, settings.orders);
     let emission = sample_emission(scene, rng);
-    let (mut x, mut w, mut power) = (emission.origin, emission.dir, emission.power);
+    let (mut x, mut w) = (emission.origin, emission.dir);
+    let mut power = match channel {
+        Some((c, weight)) => only_channel(emission.power, c, weight),
+        None => emission.power,
+    };
     let peak = power.max_element();
     let (mut grey, mut chroma) = if peak > 0.0 {
         (peak / settings.paths.max(1) as f64, power / peak)
@@ -658,6 +695,8 @@ fn trace_path<P: Phase>(
                 grey,
                 chroma,
                 prior,
+                channel: c as u8,
+                sigma_s,
                 after_collision,
             };
             after_collision = hit.is_none();
@@ -685,6 +724,7 @@ fn trace_path<P: Phase>(
                         power: to_f32(power),
                         order: prior as u8,
                         needs_visibility: false,
+                        channel: c as u8,
                     });
                 }
                 waiting = Some((seg, next));
@@ -767,6 +807,7 @@ fn emit_beam(seg: &MediumSegment, needs: Needs, orders: Orders, map: &mut Photon
             power: to_f32(seg.power),
             order: order as u8,
             needs_visibility: false,
+            channel: seg.channel,
         });
     }
 }
@@ -785,7 +826,6 @@ fn emit_plane(
     if !(needs.planes.wants(seg) && orders.contains(order) && usable) {
         return;
     }
-    let sigma_s = scene.medium.map_or(0.0, |m| m.sigma_s.x);
     match Plane::short(
         seg.start,
         Edge::short(seg.dir, seg.length),
@@ -798,7 +838,7 @@ fn emit_plane(
             map.stats.planes_and_volumes += 1;
             map.stats.visibility_free += u64::from(!needs_visibility);
             map.traced_planes.push((
-                plane_key(seg.chroma, order, needs_visibility),
+                plane_key(seg.chroma, order, needs_visibility, seg.channel),
                 plane,
                 blockers,
             ));
@@ -811,12 +851,13 @@ fn emit_plane(
             if let Some(beam) =
                 PhotonBeam::new(seg.start + seg.dir * u, Edge::short(b.dir, b.length), 1.0)
             {
-                let power = seg.power * (sigma_s * seg.length);
+                let power = seg.power * (seg.sigma_s * seg.length);
                 map.beams.push(Stored {
                     prim: beam,
                     power: to_f32(power),
                     order: order as u8,
                     needs_visibility: true,
+                    channel: seg.channel,
                 });
             }
         }
@@ -839,7 +880,6 @@ fn emit_volume(
     if !(needs.volumes && orders.contains(order) && usable) {
         return;
     }
-    let sigma_s = scene.medium.map_or(0.0, |m| m.sigma_s.x);
     let (ea, eb, ed) = (
         Edge::short(seg.dir, seg.length),
         Edge::short(b.dir, b.length),
@@ -857,16 +897,18 @@ fn emit_volume(
                 power: to_f32(seg.power),
                 order: order as u8,
                 needs_visibility,
+                channel: seg.channel,
             });
         }
         None => {
             map.stats.volume_fallbacks += 1;
             let u = rng.uniform() * seg.length;
             let origin = seg.start + seg.dir * u;
-            if let Some(plane) = Plane::short(origin, eb, ed, seg.grey * (sigma_s * seg.length)) {
+            if let Some(plane) = Plane::short(origin, eb, ed, seg.grey * (seg.sigma_s * seg.length))
+            {
                 let blockers = plane_blockers(scene, &plane);
                 map.traced_planes.push((
-                    plane_key(seg.chroma, order, !blockers.is_empty()),
+                    plane_key(seg.chroma, order, !blockers.is_empty(), seg.channel),
                     plane,
                     blockers,
                 ));
@@ -966,11 +1008,12 @@ fn plane_blockers(scene: &Scene, plane: &Plane) -> TracedBlockers {
     found
 }
 
-fn plane_key(chroma: DVec3, order: u32, needs_visibility: bool) -> PlaneKey {
+fn plane_key(chroma: DVec3, order: u32, needs_visibility: bool, channel: u8) -> PlaneKey {
     (
         chroma.to_array().map(f64::to_bits),
         order as u8,
         needs_visibility,
+        channel,
     )
 }
 
@@ -993,3 +1036,37 @@ pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
 ];
 
 const _: () = assert!(std::mem::size_of::<Plane>() + std::mem::size_of::<PlaneMeta>() <= 128);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// In a chromatic medium each channel's path weights add up to the pass's path
+    /// count, by counting the paths of each channel (the weight's own formula is
+    /// `N / ⌈(N − c) / 3⌉`); in a grey one no path is given a channel.
+    #[test]
+    fn each_channels_paths_weigh_as_many_as_the_pass() {
+        let text = crate::scene::builtin_text("cornell-fog").expect("built in");
+        let chromatic = text.replace("sigma_s = 0.9", "sigma_s = [0.9, 0.5, 0.2]");
+        let scene = Scene::from_text(&chromatic, "rgb", None).expect("loads");
+        for n in 3..200u64 {
+            let mut total = [0.0; 3];
+            let mut count = [0u64; 3];
+            for i in 0..n {
+                let (c, w) = path_channel(&scene, i, n).expect("chromatic");
+                assert_eq!(c as u64, i % 3);
+                total[c] += w;
+                count[c] += 1;
+            }
+            for c in 0..3 {
+                assert!(
+                    (total[c] - n as f64).abs() <= 1e-12 * n as f64,
+                    "n = {n}: {total:?}"
+                );
+                assert!(count[c].abs_diff(n / 3) <= 1, "n = {n}: {count:?}");
+            }
+        }
+        let grey = Scene::from_text(text, "grey", None).expect("loads");
+        assert_eq!(path_channel(&grey, 5, 10), None);
+    }
+}

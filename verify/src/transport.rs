@@ -104,11 +104,12 @@ impl Scene {
         }
     }
 
-    /// Transmittance `exp(−σ̄_t · medium length)` along `(0, dist)` of `dir` from `origin`, 0
-    /// if a surface blocks it; the triangles in `ends` (the segment's endpoints) do not.
-    /// `σ̄_t` is the grey extinction.
+    /// Transmittance `exp(−σ_t · medium length)` along `(0, dist)` of `dir` from `origin`,
+    /// 0 if a surface blocks it; the triangles in `ends` (the segment's endpoints) do not.
+    /// `σ_t` is the extinction of the colour channel the path carries.
     pub fn shadow_transmittance(
         &self,
+        sigma_t: f64,
         origin: DVec3,
         dir: DVec3,
         dist: f64,
@@ -122,7 +123,6 @@ impl Scene {
                 1.0
             };
         };
-        let sigma_t = medium.sigma_t().x;
         if !medium.bounded {
             return if self.occluded(origin, dir, dist, ends) {
                 0.0

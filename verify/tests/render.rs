@@ -238,11 +238,10 @@ fn planes_agree_with_pt(f: Fenced) {
 
 /// `vb` and `vp0d` against `pt` at order 3 (their own primitives, photon volumes).
 ///
-/// Fails at the time of writing: both are ~6% high in both fenced scenes (z ≈ +5 to
-/// +6.5) while `qb0d` agrees with `pt`, and all three agree in the unbounded
-/// `infinite-point`. The suspected cause: a photon volume counts paths whose middle
-/// vertex `x_a + β b` lies outside a bounded medium (the volume's visibility legs
-/// ignore medium boundaries), which a plane cannot do in a convex medium.
+/// When first written both were ~6% high in both fenced scenes (z ≈ +5 to +6.5)
+/// while `qb0d` agreed with `pt`: a photon volume counted paths whose middle vertex
+/// `x_a + β b` lies outside a bounded medium. Its visibility legs now stop at medium
+/// boundaries (`Scene::occluded_or_leaves`, 7eef27a), and the test passes.
 fn volumes_agree_with_pt(f: Fenced) {
     let scene = f.scene();
     let pt = f.pt()[1];

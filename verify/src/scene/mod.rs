@@ -144,6 +144,14 @@ impl Medium {
     }
 }
 
+/// `v`'s channel `c` times `scale`, the other channels 0: what a path that carries one
+/// colour channel of a chromatic medium contributes.
+pub fn only_channel(v: DVec3, c: usize, scale: f64) -> DVec3 {
+    let mut out = DVec3::ZERO;
+    out[c] = v[c] * scale;
+    out
+}
+
 /// A light source.
 #[derive(Clone, Copy, Debug)]
 pub enum Light {

@@ -1,5 +1,5 @@
-//! Helpers of `verify/tests/render.rs`: render settings, per-pass region means with
-//! their standard errors, z-scores, the closed form of single scattering from a point
+//! Helpers of `verify/tests/render.rs` and `chromatic.rs`: render settings, per-pass
+//! region and channel means with their standard errors, z-scores, the closed form of single scattering from a point
 //! light in an infinite medium (by split double-exponential quadrature), and the
 //! command-line runner.
 //!
@@ -42,6 +42,12 @@ pub fn scene(name: &str, side: u32) -> Scene {
 /// index-matched boundary named `fog`), at `side × side` pixels.
 pub fn fenced(name: &str, min: [f64; 3], max: [f64; 3], side: u32) -> Scene {
     let text = photon_verify::scene::builtin_text(name).expect("a built-in scene");
+    fence(text, name, min, max, side)
+}
+
+/// The scene of `text` (named `name` in messages) with its medium bounded by the box
+/// `[min, max]`, as [`fenced`].
+pub fn fence(text: &str, name: &str, min: [f64; 3], max: [f64; 3], side: u32) -> Scene {
     assert!(text.contains("[medium]\n"), "{name} has a [medium] table");
     let text = text.replacen("[medium]\n", "[medium]\nbounded_by = \"fog\"\n", 1)
         + &format!("\n[[shape]]\nname = \"fog\"\ntype = \"box\"\nmin = {min:?}\nmax = {max:?}\n");
@@ -145,14 +151,9 @@ pub fn region_stats(
     passes: u64,
     regions: &Regions,
 ) -> Vec<Stat> {
-    let stop = AtomicBool::new(false);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let k = regions.names.len();
-    let mut per_region: Vec<Vec<f64>> = vec![Vec::with_capacity(passes as usize); k];
-    for p in first..first + passes {
-        let (image, _) = Pass::new(scene, settings, p)
-            .render(&stop)
-            .expect("not stopped");
+    pass_stats(scene, settings, first, passes, |image| {
         let mut sum = vec![0.0; k];
         let mut count = vec![0u32; k];
         for y in 0..h {
@@ -164,12 +165,47 @@ pub fn region_stats(
                 }
             }
         }
-        for r in 0..k {
-            assert!(count[r] > 0, "region {} is empty", regions.names[r]);
-            per_region[r].push(sum[r] / f64::from(count[r]));
+        (0..k)
+            .map(|r| {
+                assert!(count[r] > 0, "region {} is empty", regions.names[r]);
+                sum[r] / f64::from(count[r])
+            })
+            .collect()
+    })
+}
+
+/// The statistic of one pass: the image mean of each colour channel, over `passes`
+/// independent passes `first..first + passes`.
+pub fn channel_stats(scene: &Scene, settings: &Settings, first: u64, passes: u64) -> [Stat; 3] {
+    let stats = pass_stats(scene, settings, first, passes, |image| {
+        let mean = image.iter().sum::<DVec3>() / image.len() as f64;
+        mean.to_array().to_vec()
+    });
+    [stats[0], stats[1], stats[2]]
+}
+
+/// The mean and standard error of each of `statistic`'s values over the images of
+/// passes `first..first + passes`.
+fn pass_stats(
+    scene: &Scene,
+    settings: &Settings,
+    first: u64,
+    passes: u64,
+    statistic: impl Fn(&[DVec3]) -> Vec<f64>,
+) -> Vec<Stat> {
+    let stop = AtomicBool::new(false);
+    let mut per_value: Vec<Vec<f64>> = Vec::new();
+    for p in first..first + passes {
+        let (image, _) = Pass::new(scene, settings, p)
+            .render(&stop)
+            .expect("not stopped");
+        let values = statistic(&image);
+        per_value.resize_with(values.len(), || Vec::with_capacity(passes as usize));
+        for (all, v) in per_value.iter_mut().zip(values) {
+            all.push(v);
         }
     }
-    per_region.iter().map(|v| Stat::of(v)).collect()
+    per_value.iter().map(|v| Stat::of(v)).collect()
 }
 
 /// The statistic of one pass over a pixel rectangle `[x0, x1) × [y0, y1)` (pixel
