@@ -17,7 +17,9 @@ use photon_kernels::estimator::{
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
 use photon_kernels::phase::{Isotropic, Phase};
-use photon_kernels::transmittance::{sample_chord, sample_free_flight, transmittance};
+use photon_kernels::transmittance::{
+    chord_integral, sample_chord, sample_free_flight, transmittance,
+};
 use rayon::prelude::*;
 
 use crate::photon::{
@@ -630,18 +632,19 @@ fn pixel(
 /// A chromatic medium is rendered one channel per path: photon paths as
 /// [`photon::path_channel`] says, and each primitive is evaluated with its own
 /// channel's medium; a path traced from the camera (`pt`, and every estimator's surface
-/// component) carries a channel drawn uniformly, its radiance in that channel times 3
-/// ([`Media::hero`]). What the camera ray itself does is done in all channels at once:
-/// its transmittance per channel, and for `pp3d` and `vp0d` one camera distance
-/// sampled with the least extinction `σ̄` of the channels, whose weight in channel `c`,
-/// `Tr_c(s) / p(s) = ∫Tr̄ · e^{−(σ_c − σ̄) s}`, is at most `∫Tr̄` (a larger `σ̄` would
-/// let it grow without bound). In a grey medium every factor here is exactly 1 and no
-/// random number is drawn: the images are those of a one-channel renderer.
+/// component) carries a channel drawn uniformly, its throughput 3 in that channel and 0
+/// in the others ([`Media::camera_path`]). What the camera ray itself does is done in
+/// all channels at once: its transmittance per channel, and for `pp3d` and `vp0d` one
+/// camera distance per segment ([`Media::sample_camera`]) from the balance-heuristic
+/// mixture of the channels' `Tr_c / ∫Tr_c`, whose weight `Tr_c(s) / p(s)` is at most
+/// `3 ∫Tr_c` in every channel however different their extinctions. In a grey medium no
+/// random number is drawn and nothing is re-weighted: the images are those of a
+/// one-channel renderer.
 struct Media<P: Phase> {
     channels: [KMedium<P>; 3],
     grey: bool,
-    /// The least `σ_t` of the channels.
-    sigma_sample: f64,
+    /// The least `σ_t` of the channels (the camera ray's reach).
+    sigma_least: f64,
 }
 
 impl<P: Phase> Media<P> {
@@ -653,7 +656,7 @@ impl<P: Phase> Media<P> {
         Self {
             channels,
             grey: m.is_grey(),
-            sigma_sample: m.sigma_t().min_element(),
+            sigma_least: m.sigma_t().min_element(),
         }
     }
 
@@ -670,38 +673,42 @@ impl<P: Phase> Media<P> {
         }))
     }
 
-    /// A camera distance on `[0, s_max)` sampled ∝ `Tr` with the least extinction, and
-    /// its weight `Tr_c(s) / p(s)` per channel.
+    /// A camera distance on `[0, s_max)` and its weight `Tr_c(s) / p(s)` per channel,
+    /// from one uniform number. Grey: `s ∝ Tr`, weight `∫Tr`. Chromatic: the channel
+    /// `j = ⌊3u⌋` (the rest of `3u` its uniform number) samples `s ∝ Tr_j`, so `p` is
+    /// the mixture `(1/3) Σ_j Tr_j / ∫Tr_j` and each weight is at most `3 ∫Tr_c`.
+    /// `None` where a chord integral is not finite, or in the ~1e-300 chance that the
+    /// sampled channel's own `Tr` underflows at `s` (an unbiasedness loss of that
+    /// order).
     fn sample_camera(&self, s_max: f64, u: f64) -> Option<(f64, DVec3)> {
-        let (s, weight) = sample_chord(self.sigma_sample, 0.0, s_max, u)?;
-        let tilt = |m: &KMedium<P>| {
-            if self.grey {
-                1.0
-            } else {
-                (-(m.sigma_t() - self.sigma_sample) * s).exp()
-            }
-        };
-        Some((
-            s,
-            DVec3::from_array(self.channels.each_ref().map(tilt)) * weight,
-        ))
+        if self.grey {
+            let (s, weight) = sample_chord(self.channels[0].sigma_t(), 0.0, s_max, u)?;
+            return Some((s, DVec3::splat(weight)));
+        }
+        let j = ((u * 3.0) as usize).min(2);
+        // 3u − j is exact (Sterbenz) and below 1 for u < 1.
+        let (s, _) = sample_chord(self.channels[j].sigma_t(), 0.0, s_max, u * 3.0 - j as f64)?;
+        let mut tr = [0.0; 3];
+        let mut mixture = 0.0;
+        for (c, m) in self.channels.iter().enumerate() {
+            tr[c] = (-m.sigma_t() * s).exp();
+            mixture += tr[c] / chord_integral(m.sigma_t(), 0.0, s_max)? / 3.0;
+        }
+        (mixture > 0.0).then(|| (s, DVec3::from_array(tr) / mixture))
     }
 
-    /// The channel a path from the camera carries: `None` (all of them) in a grey
-    /// medium, else one drawn uniformly from `rng`.
-    fn hero(&self, rng: &mut Rng) -> Option<u8> {
-        (!self.grey).then(|| ((rng.uniform() * 3.0) as u8).min(2))
-    }
-
-    /// The medium a path of channel `hero` is traced in, and what turns its radiance
-    /// into the estimate of all channels: `v` itself for all channels, else channel
-    /// `hero` times 3.
-    fn for_path(&self, hero: Option<u8>) -> (&KMedium<P>, impl Fn(DVec3) -> DVec3) {
-        let c = hero.unwrap_or(0);
-        (self.of(c), move |v: DVec3| match hero {
-            Some(c) => crate::scene::only_channel(v, usize::from(c), 3.0),
-            None => v,
-        })
+    /// The medium a path from the camera is traced in and its starting throughput:
+    /// in a grey medium the medium and 1 in every channel (no random number drawn);
+    /// else a channel drawn uniformly from `rng`, its medium, and 3 in that channel.
+    fn camera_path(&self, rng: &mut Rng) -> (&KMedium<P>, DVec3) {
+        if self.grey {
+            return (&self.channels[0], DVec3::ONE);
+        }
+        let c = ((rng.uniform() * 3.0) as usize).min(2);
+        (
+            &self.channels[c],
+            crate::scene::only_channel(DVec3::ONE, c, 3.0),
+        )
     }
 }
 
@@ -712,7 +719,7 @@ impl Media<Isotropic> {
         Self {
             channels: [vacuum; 3],
             grey: true,
-            sigma_sample: 0.0,
+            sigma_least: 0.0,
         }
     }
 }
@@ -773,7 +780,7 @@ impl CameraRay {
         batch: &mut Batch,
         pixel: usize,
     ) -> Self {
-        let sigma_t = medium.sigma_sample;
+        let sigma_t = medium.sigma_least;
         // Beyond 50 optical depths (of the least extinct channel) the camera
         // transmittance is below 2e-22.
         let t_max = if sigma_t > 0.0 { 50.0 / sigma_t } else { 1e30 };
@@ -1027,24 +1034,23 @@ fn pt_volume<P: Phase>(
     seg: &Segment,
     rng: &mut Rng,
 ) -> DVec3 {
-    let (medium, carried) = media.for_path(media.hero(rng));
+    let path = media.camera_path(rng);
+    let medium = path.0;
     let Some((s, weight)) = sample_chord(medium.sigma_t(), 0.0, seg.s_max(), rng.uniform()) else {
         return DVec3::ZERO;
     };
     let y = seg.at(s);
-    carried(
-        trace_from(
-            scene,
-            settings,
-            medium,
-            Vertex::Medium,
-            y,
-            seg.dir(),
-            1,
-            true,
-            rng,
-        ) * (weight * medium.sigma_s()),
-    )
+    trace_from(
+        scene,
+        settings,
+        path,
+        Vertex::Medium,
+        y,
+        seg.dir(),
+        1,
+        true,
+        rng,
+    ) * (weight * medium.sigma_s())
 }
 
 /// The surface component: the first surface's emission and reflected radiance, times
@@ -1077,18 +1083,17 @@ fn surface<P: Phase>(
         l += scene.materials[tri.material as usize].emission;
     }
     let inside = scene.in_medium(x);
-    let (medium, carried) = media.for_path(media.hero(rng));
-    let reflected = carried(trace_from(
+    let reflected = trace_from(
         scene,
         settings,
-        medium,
+        media.camera_path(rng),
         Vertex::Surface(hit.triangle),
         x,
         dir,
         0,
         inside,
         rng,
-    ));
+    );
     (l + reflected) * tr
 }
 
@@ -1105,12 +1110,14 @@ enum Vertex {
 /// direction of travel from the camera side), `m` medium vertices so far: next-event
 /// estimation at every vertex, phase or cosine sampling to continue, free-flight
 /// sampling between vertices (weight `σ_s/σ_t` per medium vertex), Russian roulette.
-/// Counts only light whose medium-scattering order is in `settings.orders`.
+/// Counts only light whose medium-scattering order is in `settings.orders`. The path is
+/// traced in the given medium with the given starting throughput
+/// ([`Media::camera_path`]: 3 in one channel of a chromatic medium).
 #[allow(clippy::too_many_arguments)]
 fn trace_from<P: Phase>(
     scene: &Scene,
     settings: &Settings,
-    medium: &KMedium<P>,
+    (medium, mut throughput): (&KMedium<P>, DVec3),
     mut vertex: Vertex,
     mut x: DVec3,
     mut w_c: DVec3,
@@ -1119,7 +1126,6 @@ fn trace_from<P: Phase>(
     rng: &mut Rng,
 ) -> DVec3 {
     let (sigma_t, albedo_medium) = (medium.sigma_t(), medium.albedo());
-    let mut throughput = DVec3::ONE;
     let mut l = DVec3::ZERO;
     for depth in 0..settings.max_depth {
         // Next-event estimation, then the next direction.
@@ -1246,4 +1252,65 @@ fn trace_from<P: Phase>(
 /// The random stream of camera samples in pass `pass` (photon paths use the odd ones).
 pub fn camera_stream(pass: u64) -> u64 {
     pass.wrapping_mul(2).wrapping_add(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The camera distance of a chromatic medium (`Media::sample_camera`): over
+    /// stratified uniform numbers, each channel's mean weight is its `∫Tr` (the chord
+    /// integral's closed form), and no weight exceeds `3 ∫Tr_c`, also with a channel
+    /// that does not attenuate at all (where sampling with the least extinction had
+    /// unbounded weights). Grey: the weight is `∫Tr` itself in every channel.
+    #[test]
+    fn camera_distance_weights_are_unbiased_and_bounded() {
+        // The mean over strata is a midpoint rule, not a random estimate: its error is
+        // discretisation. Measured: ≤ 3.2e-10 on the first medium; 4.9e-7 on the
+        // second, whose 40-long chord has a steep inverse CDF where a channel's density
+        // is e^{−20} (3.5e-6 at 20000 strata: it falls as they grow, as discretisation
+        // does and bias would not). A wrong mixture term or factor moves the mean by
+        // percents.
+        const REL: f64 = 2e-6;
+        let n = 80_000;
+        for (sigma_s, sigma_a, s_max) in [
+            ([1.8, 0.6, 0.2], [0.2, 0.1, 0.2], 3.0),
+            ([0.4, 0.15, 0.0], [0.1, 0.05, 0.0], 40.0),
+            ([0.9; 3], [0.1; 3], 2.0),
+        ] {
+            let m = crate::scene::Medium {
+                sigma_s: DVec3::from_array(sigma_s),
+                sigma_a: DVec3::from_array(sigma_a),
+                g: 0.0,
+                bounded: false,
+            };
+            let media = Media::new(&m, Isotropic);
+            let exact = m
+                .sigma_t()
+                .to_array()
+                .map(|st| chord_integral(st, 0.0, s_max).unwrap());
+            let mut mean = DVec3::ZERO;
+            for i in 0..n {
+                let u = (i as f64 + 0.5) / n as f64;
+                let (s, w) = media.sample_camera(s_max, u).expect("a sample");
+                assert!((0.0..s_max).contains(&s), "s = {s}");
+                for c in 0..3 {
+                    assert!(
+                        w[c] <= 3.0 * exact[c] * (1.0 + 1e-12),
+                        "{m:?}: w = {w} at u = {u}"
+                    );
+                }
+                if m.is_grey() {
+                    assert_eq!(w, DVec3::splat(exact[0]), "grey: the weight is ∫Tr");
+                }
+                mean += w / n as f64;
+            }
+            for c in 0..3 {
+                assert!(
+                    (mean[c] - exact[c]).abs() <= REL * exact[c],
+                    "{m:?}: mean weight {mean} against ∫Tr {exact:?}"
+                );
+            }
+        }
+    }
 }

@@ -104,7 +104,7 @@ pub struct Stored<T> {
     pub order: u8,
     /// Whether its bounds touch scene geometry (else visibility is always 1).
     pub needs_visibility: bool,
-    /// The colour channel whose medium it was traced in ([`PathChannel`]): the kernel
+    /// The colour channel whose medium it was traced in ([`path_channel`]): the kernel
     /// evaluates it with that channel's coefficients (0 in a grey medium, where every
     /// channel has them).
     pub channel: u8,
@@ -496,7 +496,17 @@ pub struct TraceSettings {
 /// Traces `settings.paths` photon paths in parallel and builds the primitives.
 /// Deterministic for a given seed and pass, whatever the thread count: paths are
 /// traced in fixed chunks and concatenated in order.
+///
+/// # Panics
+///
+/// For a chromatic medium and 1 or 2 paths: a channel would get none
+/// ([`path_channel`]; the command line refuses it with a message).
 pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
+    assert!(
+        scene.medium.is_none_or(|m| m.is_grey()) || !(1..3).contains(&settings.paths),
+        "a chromatic medium needs at least 3 photon paths a pass (one per colour channel), got {}",
+        settings.paths
+    );
     const CHUNK: u64 = 256;
     let chunks = settings.paths.div_ceil(CHUNK);
     let parts: Vec<PhotonMap> = (0..chunks)
@@ -771,7 +781,9 @@ fn trace_path<P: Phase>(
 }
 
 /// Diffuse bounce off triangle `tri`: cosine-sampled direction on the side the photon
-/// came from, weight times albedo. False if the albedo is zero.
+/// came from, weight times albedo. False if the albedo is zero, or leaves no power (a
+/// path that carries one channel of a chromatic medium, where that channel's albedo is
+/// 0).
 fn bounce(
     scene: &Scene,
     tri: u32,
@@ -793,7 +805,7 @@ fn bounce(
     *w = cosine_hemisphere(n, rng.pair());
     *power *= albedo;
     *chroma *= albedo;
-    true
+    *power != DVec3::ZERO
 }
 
 fn emit_beam(seg: &MediumSegment, needs: Needs, orders: Orders, map: &mut PhotonMap) {

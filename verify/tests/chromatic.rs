@@ -122,7 +122,9 @@ fn single_scattering_matches_each_channels_closed_form() {
     for (i, &(o, w, h)) in rays.iter().enumerate() {
         let l: [f64; 3] = std::array::from_fn(|c| exact(c).single_scatter(o, w));
         // As in render.rs: beams of radius h/20 (blur bias ≈ 1e-3 relative).
-        for (e, passes, samples) in [(Pt, scaled(3000, 4), 64), (Bb1d, scaled(200, 4), 1)] {
+        // bb1d's 600 passes: channel 0 against channel 1 on ray 1 differ by 5.6 of its
+        // standard errors at 200, too close to the threshold for the wrong variant.
+        for (e, passes, samples) in [(Pt, scaled(3000, 4), 64), (Bb1d, scaled(600, 4), 1)] {
             let s = settings(e, 1000, h / 20.0, (1, 1), 401 + i as u64);
             let res = probe(&scene, &s, o, w, Budget::Passes(passes), samples, &stop)
                 .expect("probe runs");

@@ -81,8 +81,15 @@ impl Key {
             .unwrap_or(scene)
             .to_string();
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        // `pt` traced every channel of a chromatic medium with the first channel's
+        // coefficients before session 6: its cached references are stale, grey ones not.
+        let chromatic = scene::file::parse(&text, scene)
+            .ok()
+            .and_then(|f| f.medium)
+            .is_some_and(|m| !scene::is_grey(m.sigma_s.get_ref().rgb(), m.sigma_a.get_ref().rgb()));
+        let version = if chromatic { "v2" } else { "v1" };
         let id = format!(
-            "v1|{text}|{}x{}|{}|depth {MAX_DEPTH}",
+            "{version}|{text}|{}x{}|{}|depth {MAX_DEPTH}",
             resolution[0],
             resolution[1],
             component.name()

@@ -130,8 +130,7 @@ impl Medium {
 
     /// Whether every channel has the same coefficients (one kernel call serves all).
     pub fn is_grey(&self) -> bool {
-        let (s, a) = (self.sigma_s, self.sigma_a);
-        s.x == s.y && s.y == s.z && a.x == a.y && a.y == a.z
+        is_grey(self.sigma_s.to_array(), self.sigma_a.to_array())
     }
 
     /// The phase function, `None` for isotropic.
@@ -142,6 +141,11 @@ impl Medium {
             HenyeyGreenstein::new(self.g)
         }
     }
+}
+
+/// Whether coefficients `σ_s`, `σ_a` are the same in every channel.
+pub fn is_grey(sigma_s: [f64; 3], sigma_a: [f64; 3]) -> bool {
+    sigma_s.iter().all(|&x| x == sigma_s[0]) && sigma_a.iter().all(|&x| x == sigma_a[0])
 }
 
 /// `v`'s channel `c` times `scale`, the other channels 0: what a path that carries one
