@@ -13,11 +13,12 @@
 //!    medium (fenced as in `render.rs` section 1, for `pt`'s variance): `qb0d` at
 //!    orders 2 and 3, `vp0d` and `vb` at order 3, each channel's image mean against
 //!    `pt`'s, within `5 √(se_a² + se_b²)`.
-//! 3. **The full image** (surfaces seen through the medium, whose paths from the
-//!    camera carry one channel each, and the camera transmittance per channel): `pt`
-//!    in the RGB `cornell-fog` against `pt` in three grey ones, each with one
-//!    channel's coefficients (the grey renderer draws no channel and is checked by
-//!    `render.rs`), channel by channel.
+//! 3. **The full image and the volume component** (surfaces seen through the medium,
+//!    whose paths from the camera carry one channel each, and the camera
+//!    transmittance per channel, also into a second medium interval): `pt` in the RGB
+//!    `cornell-fog` with its fog in two boxes against `pt` in three grey ones, each
+//!    with one channel's coefficients (the grey renderer draws no channel and is
+//!    checked by `render.rs`), channel by channel.
 //!
 //! Each also shows it can fail: an estimate compared with the reference of another
 //! channel must be rejected. Each channel carries a third of the paths, so the errors
@@ -236,35 +237,110 @@ fn planes_and_volumes_agree_with_pt_in_each_channel() {
 
 // --- 3. The full image against grey renders of each channel ---
 
+/// An OBJ of two closed boxes, `[lo, hi]` split at `z ∈ (z0, z1)` into two parts (faces
+/// wound outwards): a medium boundary that a camera ray looking along `z` crosses
+/// twice, so that its second medium interval is seen through the first.
+fn two_boxes(lo: [f64; 3], hi: [f64; 3], (z0, z1): (f64, f64)) -> String {
+    let mut obj = String::new();
+    // Corner k of a box: bit 0 picks x, bit 1 y, bit 2 z.
+    let faces = [
+        [1, 5, 7],
+        [1, 7, 3],
+        [2, 4, 8],
+        [2, 8, 6],
+        [1, 2, 6],
+        [1, 6, 5],
+        [3, 7, 8],
+        [3, 8, 4],
+        [1, 3, 4],
+        [1, 4, 2],
+        [5, 6, 8],
+        [5, 8, 7],
+    ];
+    for (part, (za, zb)) in [(lo[2], z0), (z1, hi[2])].into_iter().enumerate() {
+        for k in 0..8 {
+            let pick = |bit: usize, a: f64, b: f64| if (k >> bit) & 1 == 1 { b } else { a };
+            let (x, y, z) = (
+                pick(0, lo[0], hi[0]),
+                pick(1, lo[1], hi[1]),
+                pick(2, za, zb),
+            );
+            obj += &format!("v {x} {y} {z}\n");
+        }
+        for f in faces {
+            let [a, b, c] = f.map(|i| i + 8 * part);
+            obj += &format!("f {a} {b} {c}\n");
+        }
+    }
+    obj
+}
+
+/// `pt` in an RGB medium against `pt` in grey media of each channel's coefficients,
+/// channel by channel: the full image (the surface component, whose paths from the
+/// camera carry one channel each, and the camera transmittance per channel) and the
+/// volume component alone. The fog is two boxes one behind the other, so a camera
+/// ray's second medium interval is weighted by the first one's transmittance, per
+/// channel.
 #[test]
 fn the_full_image_of_each_channel_is_the_grey_image_of_its_medium() {
-    let fenced = |text: &str| fence(text, "cornell-fog", [-0.1, -0.1, -0.1], [1.1, 0.9, 1.1], 16);
+    let dir = support_render::scratch("chromatic");
+    let mesh = dir.join("two-boxes.obj");
+    std::fs::write(
+        &mesh,
+        two_boxes([-0.1, -0.1, -0.1], [1.1, 0.9, 1.1], (0.4, 0.6)),
+    )
+    .expect("write mesh");
+    let fenced = |text: &str| {
+        let text = text.replacen("[medium]\n", "[medium]\nbounded_by = \"fog\"\n", 1)
+            + &format!(
+                "\n[[shape]]\nname = \"fog\"\ntype = \"obj\"\npath = {:?}\n",
+                mesh
+            );
+        let mut scene = Scene::from_text(&text, "cornell-fog (two fog boxes)", None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        scene.set_resolution(16, 16);
+        // A ray through the box's middle crosses the fog twice.
+        let inside = |z: f64| scene.in_medium(DVec3::new(0.5, 0.5, z));
+        assert!(
+            inside(0.2) && !inside(0.5) && inside(0.8),
+            "two fog boxes along z"
+        );
+        scene
+    };
     let rgb = fenced(&with_rgb_medium("cornell-fog", FOG_SIGMA_S, FOG_SIGMA_A));
-    let mut s = settings(Pt, 0, 0.005, (0, u32::MAX), 601);
-    s.volume_only = false;
-    let passes = scaled(1024, 4);
-    let est = channel_stats(&rgb, &s, 0, passes);
-    let (mut ok, mut lines) = (true, Vec::new());
-    let mut grey = Vec::new();
-    for c in 0..3 {
-        let text = with_rgb_medium("cornell-fog", [FOG_SIGMA_S[c]; 3], [FOG_SIGMA_A[c]; 3]);
-        let scene = fenced(&text);
-        assert!(scene.medium.is_some_and(|m| m.is_grey()));
-        s.seed = 602 + c as u64;
-        let reference = channel_stats(&scene, &s, 0, passes)[c];
-        let zk = z(est[c], reference);
-        ok &= zk.abs() < RENDER_SIGMA;
-        lines.push(format!(
-            "channel {c}: RGB medium {} vs grey medium {reference}: z = {zk:+.2}",
-            est[c]
-        ));
-        grey.push(reference);
-    }
-    // The wrong variant: channel c against the grey render farthest from it.
-    let means = [0, 1, 2].map(|c: usize| grey[c].mean);
-    let swapped: Vec<f64> = (0..3)
-        .map(|c| z(est[c], grey[farthest(means, c)]))
+    let greys: Vec<Scene> = (0..3)
+        .map(|c| {
+            let text = with_rgb_medium("cornell-fog", [FOG_SIGMA_S[c]; 3], [FOG_SIGMA_A[c]; 3]);
+            let scene = fenced(&text);
+            assert!(scene.medium.is_some_and(|m| m.is_grey()));
+            scene
+        })
         .collect();
+    let passes = scaled(1024, 4);
+    let (mut ok, mut lines, mut swapped) = (true, Vec::new(), Vec::new());
+    // The full image, and the volume component alone, where the far box's light, seen
+    // through the near one, is a larger share.
+    for (k, volume_only) in [false, true].into_iter().enumerate() {
+        let mut s = settings(Pt, 0, 0.005, (0, u32::MAX), 601 + 10 * k as u64);
+        s.volume_only = volume_only;
+        let est = channel_stats(&rgb, &s, 0, passes);
+        let mut grey = Vec::new();
+        for (c, scene) in greys.iter().enumerate() {
+            s.seed = 602 + 10 * k as u64 + c as u64;
+            let reference = channel_stats(scene, &s, 0, passes)[c];
+            let zk = z(est[c], reference);
+            ok &= zk.abs() < RENDER_SIGMA;
+            lines.push(format!(
+                "volume only {volume_only}, channel {c}: RGB medium {} vs grey medium \
+                 {reference}: z = {zk:+.2}",
+                est[c]
+            ));
+            grey.push(reference);
+        }
+        // The wrong variant: channel c against the grey render farthest from it.
+        let means = [0, 1, 2].map(|c: usize| grey[c].mean);
+        swapped.extend((0..3).map(|c| z(est[c], grey[farthest(means, c)])));
+    }
     lines.push(format!(
         "against the farthest channel's grey render: z = {swapped:+.1?}"
     ));
