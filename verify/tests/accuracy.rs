@@ -85,7 +85,14 @@ fn jacobian_rows_within_bounds() {
 
 #[test]
 fn estimator_rows_within_bounds() {
-    check(&["qb0d", "qb1d", "bb1d (Epanechnikov)", "pb3d", "vb"]);
+    check(&[
+        "qb0d",
+        "qb1d",
+        "qb1d_from",
+        "bb1d (Epanechnikov)",
+        "pb3d",
+        "vb",
+    ]);
 }
 
 #[test]
@@ -114,6 +121,7 @@ fn every_kernel_is_checked_above() {
         "jacobian::volume",
         "qb0d",
         "qb1d",
+        "qb1d_from",
         "bb1d (Epanechnikov)",
         "pb3d",
         "vb",

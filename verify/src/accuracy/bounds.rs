@@ -227,6 +227,13 @@ pub const BOUNDS: &[Bound] = &[
         "as qb0d with the slab chord and affine_chord_integral (≤ 4 ε) in place of the hit; given the kernel's own chord ends, the rest measures ≤ 1.5 ε",
     ),
     b(
+        "qb1d_from",
+        "value",
+        None,
+        64.0,
+        "qb1d with the chord measured from the camera (`Viewpoint::slab_chord`): its ends are rounded at their distance s from it, ε s against a chord Δ, which the inputs' conditioning does not include; measured 15 ε (typical) and 46 ε (small τ, the generator's shortest chords), ≤ 2.3 ε elsewhere (far cameras fall back to slab_chord)",
+    ),
+    b(
         "bb1d (Epanechnikov)",
         "value",
         None,

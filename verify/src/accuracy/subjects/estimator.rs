@@ -5,7 +5,8 @@
 use glam::DVec3;
 use photon_kernels::control_variate::ChordSampling;
 use photon_kernels::estimator::{
-    Edge, Medium, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume, bb1d, pb3d, qb0d, qb1d, vb,
+    Edge, Medium, PhotonBeam, PhotonPlane, PhotonPoint, PhotonVolume, bb1d, pb3d, qb0d, qb1d,
+    qb1d_from, vb,
 };
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
@@ -109,6 +110,24 @@ static QB0D: Subject = Subject {
     },
 };
 
+// σ_s² f_p Φ / (2r |w_a × w_b|) · ∫ e^{−(σ_t s + k_a t_a α(s) + k_b t_b β(s))} ds
+// over the slab chord.
+const QB1D_ORACLE: fn(&[R]) -> Option<Vec<R>> = |x| {
+    let mut r = In::new(x);
+    let (ss, st, g) = o_medium(&mut r);
+    let (p, a, b) = (r.v3(), OEdge::read(&mut r), OEdge::read(&mut r));
+    let phi = r.f();
+    let ray = ORay::read(&mut r);
+    let rr = r.f();
+    let ((s0, s1), [al, be]) = super::slab_chord(&p, &a.vector(), &b.vector(), &ray, &rr)?;
+    let c0 = a.rate() * &al.0 + b.rate() * &be.0;
+    let c1 = &st + a.rate() * &al.1 + b.rate() * &be.1;
+    let integral = exp_integral(&c0, &c1, &s0, &s1);
+    let fp = hg(&g, &neg(&b.w).dot(&ray.w));
+    let jac = a.w.cross(&b.w).length();
+    Some(vec![ss.sq() * fp * phi * integral / (2.0 * rr * jac)])
+};
+
 static QB1D: Subject = Subject {
     name: "qb1d",
     inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
@@ -130,23 +149,33 @@ static QB1D: Subject = Subject {
         )?;
         Some(vec![c.value])
     },
-    // σ_s² f_p Φ / (2r |w_a × w_b|) · ∫ e^{−(σ_t s + k_a t_a α(s) + k_b t_b β(s))} ds
-    // over the slab chord.
-    oracle: |x| {
+    oracle: QB1D_ORACLE,
+};
+
+/// `qb1d_from` with the plane viewed from the segment's origin: what a renderer with a
+/// pinhole camera calls. The same integral as `qb1d` (its oracle).
+static QB1D_FROM: Subject = Subject {
+    name: "qb1d_from",
+    inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
+    rows: ROWS,
+    eval: |x| {
         let mut r = In::new(x);
-        let (ss, st, g) = o_medium(&mut r);
-        let (p, a, b) = (r.v3(), OEdge::read(&mut r), OEdge::read(&mut r));
-        let phi = r.f();
-        let ray = ORay::read(&mut r);
-        let rr = r.f();
-        let ((s0, s1), [al, be]) = super::slab_chord(&p, &a.vector(), &b.vector(), &ray, &rr)?;
-        let c0 = a.rate() * &al.0 + b.rate() * &be.0;
-        let c1 = &st + a.rate() * &al.1 + b.rate() * &be.1;
-        let integral = exp_integral(&c0, &c1, &s0, &s1);
-        let fp = hg(&g, &neg(&b.w).dot(&ray.w));
-        let jac = a.w.cross(&b.w).length();
-        Some(vec![ss.sq() * fp * phi * integral / (2.0 * rr * jac)])
+        let m = medium(&mut r)?;
+        let (p, a, b) = (r.v3(), edge(&mut r), edge(&mut r));
+        let plane = PhotonPlane::new(p, a, b, r.f())?;
+        let seg = segment(&mut r)?;
+        let view = plane.view_from(seg.origin(), r.f());
+        let c = qb1d_from(
+            &m,
+            &view,
+            &seg,
+            &[0.5],
+            ChordSampling::ControlVariate,
+            |_, _, _| true,
+        )?;
+        Some(vec![c.value])
     },
+    oracle: QB1D_ORACLE,
 };
 
 static BB1D: Subject = Subject {
@@ -541,6 +570,21 @@ pub fn cases() -> Vec<Case> {
     ));
     case!(QB1D, ForwardPhase, |g| plane_inputs(g, ForwardPhase, true));
     case!(QB1D, Far, |g| plane_inputs(g, Far, true));
+    case!(QB1D_FROM, Typical, |g| plane_inputs(g, Typical, true));
+    case!(QB1D_FROM, SmallDepth, |g| plane_inputs(g, SmallDepth, true));
+    case!(QB1D_FROM, HugeDepth, |g| plane_inputs(g, HugeDepth, true));
+    case!(QB1D_FROM, Grazing, |g| plane_inputs(g, Grazing, true));
+    case!(QB1D_FROM, ParallelEdges, |g| plane_inputs(
+        g,
+        ParallelEdges,
+        true
+    ));
+    case!(QB1D_FROM, ForwardPhase, |g| plane_inputs(
+        g,
+        ForwardPhase,
+        true
+    ));
+    case!(QB1D_FROM, Far, |g| plane_inputs(g, Far, true));
     case!(BB1D, Typical, |g| beam_inputs(g, Typical));
     case!(BB1D, SmallDepth, |g| beam_inputs(g, SmallDepth));
     case!(BB1D, HugeDepth, |g| beam_inputs(g, HugeDepth));
