@@ -584,13 +584,9 @@ impl Parallelogram {
         let (s_foot, h_foot) = seg.local_frame_clamped(self.origin);
         let height = Affine::along(seg, h_foot, self.normal);
         let (alpha, beta) = self.local_coordinates(seg, h_foot);
-        // Referred to a point where a coordinate c is far outside its range (|c − m| ≫
-        // w), the chord's ends (m ± w − c)/rate are rounded to the ulp of c / rate, a
-        // relative error ε |c − m| / w of the length (all of it once w < ε |c|).
-        // The ranges of `slab_ranges`, centred: `|h| ≤ r`, `|α − ½|, |β − ½| ≤ ½`.
-        let off_plane = crate::math::max_or_second((alpha.at0 - 0.5).abs(), (beta.at0 - 0.5).abs());
-        let far = height.at0.abs() > SLAB_REREFERENCE * r || off_plane > 0.5 * SLAB_REREFERENCE;
-        if far {
+        // A NaN coordinate (an overflowed offset) takes the far route, which gives
+        // `None` for it as the near one does.
+        if !within_reference_reach([height.at0, alpha.at0, beta.at0], r) {
             return self.slab_chord_far(seg, r, s_foot, [height, alpha, beta]);
         }
         self.slab_chord_at(seg, r, s_foot, [height, alpha, beta])
@@ -683,14 +679,13 @@ impl Parallelogram {
     #[must_use]
     pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint<'_> {
         let q = o - self.origin;
-        let [h, alpha, beta] = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
-        let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
-        // The condition under which `slab_chord` measures from its foot; NaN fails it.
-        let near = off_plane <= 0.5 * SLAB_REREFERENCE && h.abs() <= SLAB_REREFERENCE * r;
+        let coords = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
+        // The condition under which `slab_chord` measures from its foot.
+        let near = within_reference_reach(coords, r);
         Viewpoint {
             frame: self,
             origin: o,
-            coords: [h, alpha, beta],
+            coords,
             r,
             near: near && crate::math::is_positive_finite(r),
         }
@@ -746,6 +741,18 @@ impl Viewpoint<'_> {
         ];
         f.slab_chord_at(seg, r, 0.0, coords)
     }
+}
+
+/// Whether a point with slab coordinates `[h, α, β]` may serve as a slab chord's
+/// reference: every coordinate within 1024 half-widths of its range (`|h| ≤ 1024 r`,
+/// `|α − ½|, |β − ½| ≤ 512`; NaN fails). Referred to a point where a coordinate `c` is
+/// farther outside its range (`|c − m| ≫ w`), the chord's ends `(m ± w − c)/rate` are
+/// rounded to the ulp of `c / rate`, a relative error `ε |c − m| / w` of the length (all
+/// of it once `w < ε |c|`).
+#[inline(always)]
+fn within_reference_reach([h, alpha, beta]: [f64; 3], r: f64) -> bool {
+    let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
+    off_plane <= 0.5 * SLAB_REREFERENCE && h.abs() <= SLAB_REREFERENCE * r
 }
 
 /// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
