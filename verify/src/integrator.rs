@@ -685,16 +685,15 @@ impl<P: Phase> Media<P> {
             let (s, weight) = sample_chord(self.channels[0].sigma_t(), 0.0, s_max, u)?;
             return Some((s, DVec3::splat(weight)));
         }
-        let j = ((u * 3.0) as usize).min(2);
+        let j = pick_channel(u);
         // 3u − j is exact (Sterbenz) and below 1 for u < 1.
         let (s, _) = sample_chord(self.channels[j].sigma_t(), 0.0, s_max, u * 3.0 - j as f64)?;
-        let mut tr = [0.0; 3];
+        let tr = self.transmittance(s);
         let mut mixture = 0.0;
         for (c, m) in self.channels.iter().enumerate() {
-            tr[c] = (-m.sigma_t() * s).exp();
             mixture += tr[c] / chord_integral(m.sigma_t(), 0.0, s_max)? / 3.0;
         }
-        (mixture > 0.0).then(|| (s, DVec3::from_array(tr) / mixture))
+        (mixture > 0.0).then(|| (s, tr / mixture))
     }
 
     /// The medium a path from the camera is traced in and its starting throughput:
@@ -704,12 +703,17 @@ impl<P: Phase> Media<P> {
         if self.grey {
             return (&self.channels[0], DVec3::ONE);
         }
-        let c = ((rng.uniform() * 3.0) as usize).min(2);
+        let c = pick_channel(rng.uniform());
         (
             &self.channels[c],
             crate::scene::only_channel(DVec3::ONE, c, 3.0),
         )
     }
+}
+
+/// The channel `⌊3u⌋` of a uniform number `u ∈ [0, 1)` (2 should rounding reach 3).
+fn pick_channel(u: f64) -> usize {
+    ((u * 3.0) as usize).min(2)
 }
 
 impl Media<Isotropic> {
@@ -1259,10 +1263,12 @@ mod tests {
     use super::*;
 
     /// The camera distance of a chromatic medium (`Media::sample_camera`): over
-    /// stratified uniform numbers, each channel's mean weight is its `∫Tr` (the chord
-    /// integral's closed form), and no weight exceeds `3 ∫Tr_c`, also with a channel
-    /// that does not attenuate at all (where sampling with the least extinction had
-    /// unbounded weights). Grey: the weight is `∫Tr` itself in every channel.
+    /// stratified uniform numbers, each channel's mean weight is its `∫Tr`, and no
+    /// weight exceeds `3 ∫Tr_c`, also with a channel that does not attenuate at all
+    /// (where sampling with the least extinction had unbounded weights); `∫Tr` by hand,
+    /// `(1 − e^{−σ_t s_max}) / σ_t` (`s_max` at `σ_t = 0`), not by the crate's
+    /// `chord_integral`, which the mixture itself uses. Grey: the weight is
+    /// `sample_chord`'s `∫Tr` itself in every channel, bit for bit.
     #[test]
     fn camera_distance_weights_are_unbiased_and_bounded() {
         // The mean over strata is a midpoint rule, not a random estimate: its error is
@@ -1285,10 +1291,13 @@ mod tests {
                 bounded: false,
             };
             let media = Media::new(&m, Isotropic);
-            let exact = m
-                .sigma_t()
-                .to_array()
-                .map(|st| chord_integral(st, 0.0, s_max).unwrap());
+            let exact = m.sigma_t().to_array().map(|st: f64| {
+                if st == 0.0 {
+                    s_max
+                } else {
+                    -(-st * s_max).exp_m1() / st
+                }
+            });
             let mut mean = DVec3::ZERO;
             for i in 0..n {
                 let u = (i as f64 + 0.5) / n as f64;
@@ -1301,7 +1310,8 @@ mod tests {
                     );
                 }
                 if m.is_grey() {
-                    assert_eq!(w, DVec3::splat(exact[0]), "grey: the weight is ∫Tr");
+                    let grey = sample_chord(m.sigma_t().x, 0.0, s_max, u).unwrap().1;
+                    assert_eq!(w, DVec3::splat(grey), "grey: the weight is sample_chord's");
                 }
                 mean += w / n as f64;
             }
