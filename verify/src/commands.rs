@@ -158,11 +158,8 @@ pub fn settings(scene: &Scene, a: &EstimatorArgs) -> Result<Settings, String> {
         Some(s) => parse_orders(s)?,
         None => Orders::ALL,
     };
-    if scene.medium.is_some_and(|m| !m.is_grey()) && estimator != Estimator::Pt && a.photons < 3 {
-        return Err(format!(
-            "a chromatic medium needs at least 3 photon paths a pass (one per colour channel), got --photons {}",
-            a.photons
-        ));
+    if estimator != Estimator::Pt {
+        crate::photon::check_paths(scene, a.photons).map_err(|e| format!("--photons: {e}"))?;
     }
     Ok(Settings {
         estimator,

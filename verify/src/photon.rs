@@ -502,11 +502,11 @@ pub struct TraceSettings {
 /// For a chromatic medium and 1 or 2 paths: a channel would get none
 /// ([`path_channel`]; the command line refuses it with a message).
 pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
-    assert!(
-        scene.medium.is_none_or(|m| m.is_grey()) || !(1..3).contains(&settings.paths),
-        "a chromatic medium needs at least 3 photon paths a pass (one per colour channel), got {}",
-        settings.paths
-    );
+    if settings.paths > 0
+        && let Err(e) = check_paths(scene, settings.paths)
+    {
+        panic!("{e}");
+    }
     const CHUNK: u64 = 256;
     let chunks = settings.paths.div_ceil(CHUNK);
     let parts: Vec<PhotonMap> = (0..chunks)
@@ -590,6 +590,18 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
     }
     map.planes = store;
     map
+}
+
+/// `Err` with the reason where a pass of `paths` photon paths leaves a colour channel
+/// of the scene's medium without any ([`path_channel`]): fewer than 3 in a chromatic
+/// medium.
+pub fn check_paths(scene: &Scene, paths: u64) -> Result<(), String> {
+    if scene.medium.is_some_and(|m| !m.is_grey()) && paths < 3 {
+        return Err(format!(
+            "a chromatic medium needs at least 3 photon paths a pass (one per colour channel), got {paths}"
+        ));
+    }
+    Ok(())
 }
 
 /// The colour channel photon path `i` of `paths` carries and the factor on its power
