@@ -37,7 +37,9 @@ use glam::DVec3;
 use photon_verify::integrator::Estimator;
 use photon_verify::render::{Budget, probe};
 use photon_verify::scene::{Light, Scene, builtin_text};
-use support_render::{PointInMedium, Stat, channel_stats, fence, scaled, settings, z, z_exact};
+use support_render::{
+    PointInMedium, Stat, bound_by, channel_stats, fence, probe_stat, scaled, settings, z, z_exact,
+};
 use tolerance::RENDER_SIGMA;
 
 use Estimator::{Bb1d, Pt, Qb0d, Vb, Vp0d};
@@ -65,13 +67,32 @@ fn with_rgb_medium(name: &str, sigma_s: [f64; 3], sigma_a: [f64; 3]) -> String {
     lines.join("\n") + "\n"
 }
 
-/// `(pass, line)` of one comparison of channel `c`.
-fn check(label: &str, c: usize, est: Stat, reference: Stat) -> (bool, String) {
-    let zk = z(est, reference);
+/// `(pass, line)` of one comparison of channel `c` with the reference `reference.1`
+/// (named `reference.0`).
+fn check(label: &str, c: usize, est: Stat, reference: (&str, Stat)) -> (bool, String) {
+    let zk = z(est, reference.1);
     (
         zk.abs() < RENDER_SIGMA,
-        format!("{label} channel {c}: {est} vs pt {reference}: z = {zk:+.2}"),
+        format!(
+            "{label} channel {c}: {est} vs {} {}: z = {zk:+.2}",
+            reference.0, reference.1
+        ),
     )
+}
+
+/// Prints the comparisons and asserts that they all passed (`ok`) and that every wrong
+/// variant (`swapped`: the z of a channel against the farthest channel's reference,
+/// `against` naming it) was rejected.
+fn conclude(lines: &mut Vec<String>, ok: bool, swapped: &[f64], against: &str) {
+    lines.push(format!(
+        "against the farthest channel's {against}: z = {swapped:+.1?}"
+    ));
+    eprintln!("{}", lines.join("\n"));
+    assert!(ok, "off the reference:\n{}", lines.join("\n"));
+    assert!(
+        swapped.iter().all(|zk| zk.abs() > RENDER_SIGMA),
+        "channels not told apart: {swapped:?}"
+    );
 }
 
 /// The channel whose value is farthest from channel `c`'s: the wrong variant of a
@@ -130,11 +151,7 @@ fn single_scattering_matches_each_channels_closed_form() {
             let res = probe(&scene, &s, o, w, Budget::Passes(passes), samples, &stop)
                 .expect("probe runs");
             for c in 0..3 {
-                let stat = Stat {
-                    mean: res.radiance[c],
-                    se: res.standard_error[c],
-                    n: res.passes as usize,
-                };
+                let stat = probe_stat(&res, c);
                 let zk = z_exact(stat, l[c]);
                 // The wrong variant: the closed form of the channel farthest from this
                 // one's (two channels can agree on one ray).
@@ -164,8 +181,8 @@ fn single_scattering_matches_each_channels_closed_form() {
 // --- 2. Planes and volumes against pt, per channel ---
 
 /// Extinctions 2.0, 0.7 and 0.4, albedos 0.9, 0.86 and 0.5: the channels' means differ
-/// by far more than the errors, and `vp0d`'s camera distance (sampled with the least
-/// extinction, 0.4) needs a weight of `e^{−1.6 s}` in the first channel.
+/// by far more than the errors, and `vp0d`'s camera-distance weights differ between
+/// channels by factors up to `e^{1.6 s}`.
 const FOG_SIGMA_S: [f64; 3] = [1.8, 0.6, 0.2];
 const FOG_SIGMA_A: [f64; 3] = [0.2, 0.1, 0.2];
 
@@ -209,7 +226,7 @@ fn planes_and_volumes_agree_with_pt_in_each_channel() {
                 &format!("{} order {order}", e.name()),
                 c,
                 est[c],
-                pt[order as usize - 2][c],
+                ("pt", pt[order as usize - 2][c]),
             );
             ok &= pass;
             lines.push(line);
@@ -224,15 +241,7 @@ fn planes_and_volumes_agree_with_pt_in_each_channel() {
     let swapped: Vec<f64> = (0..3)
         .map(|c| z(est[c], pt[0][farthest(means, c)]))
         .collect();
-    lines.push(format!(
-        "qb0d order 2 against the farthest channel's pt: z = {swapped:+.1?}"
-    ));
-    eprintln!("{}", lines.join("\n"));
-    assert!(ok, "off pt:\n{}", lines.join("\n"));
-    assert!(
-        swapped.iter().all(|zk| zk.abs() > RENDER_SIGMA),
-        "channels not told apart: {swapped:?}"
-    );
+    conclude(&mut lines, ok, &swapped, "pt (qb0d order 2)");
 }
 
 // --- 3. The full image against grey renders of each channel ---
@@ -291,14 +300,8 @@ fn the_full_image_of_each_channel_is_the_grey_image_of_its_medium() {
     )
     .expect("write mesh");
     let fenced = |text: &str| {
-        let text = text.replacen("[medium]\n", "[medium]\nbounded_by = \"fog\"\n", 1)
-            + &format!(
-                "\n[[shape]]\nname = \"fog\"\ntype = \"obj\"\npath = {:?}\n",
-                mesh
-            );
-        let mut scene = Scene::from_text(&text, "cornell-fog (two fog boxes)", None)
-            .unwrap_or_else(|e| panic!("{e}"));
-        scene.set_resolution(16, 16);
+        let geometry = format!("type = \"obj\"\npath = {mesh:?}");
+        let scene = bound_by(text, "cornell-fog (two fog boxes)", &geometry, 16);
         // A ray through the box's middle crosses the fog twice.
         let inside = |z: f64| scene.in_medium(DVec3::new(0.5, 0.5, z));
         assert!(
@@ -328,28 +331,17 @@ fn the_full_image_of_each_channel_is_the_grey_image_of_its_medium() {
         for (c, scene) in greys.iter().enumerate() {
             s.seed = 602 + 10 * k as u64 + c as u64;
             let reference = channel_stats(scene, &s, 0, passes)[c];
-            let zk = z(est[c], reference);
-            ok &= zk.abs() < RENDER_SIGMA;
-            lines.push(format!(
-                "volume only {volume_only}, channel {c}: RGB medium {} vs grey medium \
-                 {reference}: z = {zk:+.2}",
-                est[c]
-            ));
+            let label = format!("volume only {volume_only}, RGB medium");
+            let (pass, line) = check(&label, c, est[c], ("grey medium", reference));
+            ok &= pass;
+            lines.push(line);
             grey.push(reference);
         }
         // The wrong variant: channel c against the grey render farthest from it.
         let means = [0, 1, 2].map(|c: usize| grey[c].mean);
         swapped.extend((0..3).map(|c| z(est[c], grey[farthest(means, c)])));
     }
-    lines.push(format!(
-        "against the farthest channel's grey render: z = {swapped:+.1?}"
-    ));
-    eprintln!("{}", lines.join("\n"));
-    assert!(ok, "RGB off grey:\n{}", lines.join("\n"));
-    assert!(
-        swapped.iter().all(|zk| zk.abs() > RENDER_SIGMA),
-        "channels not told apart: {swapped:?}"
-    );
+    conclude(&mut lines, ok, &swapped, "grey render");
 }
 
 // --- 4. The command line ---

@@ -38,8 +38,8 @@ use photon_verify::integrator::{Estimator, Pass, Settings};
 use photon_verify::render::{Budget, probe};
 use photon_verify::scene::{Light, Scene};
 use support_render::{
-    PointInMedium, Regions, Stat, cli, cli_within, fenced, heavy, rect_stat, region_stats, scaled,
-    scene, scratch, settings, stderr, z, z_exact,
+    PointInMedium, Regions, Stat, cli, cli_within, fenced, heavy, probe_stat, rect_stat,
+    region_stats, scaled, scene, scratch, settings, stderr, z, z_exact,
 };
 use tolerance::{RENDER_CLOSED_FORM_ROUTES_REL, RENDER_SIGMA};
 
@@ -357,11 +357,7 @@ fn single_scattering_matches_closed_form_along_probe_rays() {
             let s = settings(e, 1000, r, (1, 1), 301 + i as u64);
             let res = probe(&scene, &s, o, w, Budget::Passes(passes), samples, &stop)
                 .expect("probe runs");
-            let stat = Stat {
-                mean: res.radiance[0],
-                se: res.standard_error[0],
-                n: res.passes as usize,
-            };
+            let stat = probe_stat(&res, 0);
             let zk = z_exact(stat, l);
             let line = format!(
                 "ray {i} (h = {h}): {} {stat} vs closed form {l:.6e}: z = {zk:+.2} ({:.2} s)",
@@ -630,12 +626,17 @@ position = [0.0, 0.0, 0.0]
 intensity = [1.0, 1.0, 1.0]
 ";
 
+/// [`SCENE_TEMPLATE`] with its camera and medium tables filled in.
+fn scene_text(camera: &str, medium: &str) -> String {
+    SCENE_TEMPLATE
+        .replace("{camera}", camera)
+        .replace("{medium}", medium)
+}
+
 /// Writes the template with its holes filled to `dir/name` and loads it.
 fn load_variant(name: &str, camera: &str, medium: &str) -> (String, Result<Scene, String>) {
     let path = scratch("scenes").join(name);
-    let text = SCENE_TEMPLATE
-        .replace("{camera}", camera)
-        .replace("{medium}", medium);
+    let text = scene_text(camera, medium);
     std::fs::write(&path, text).expect("write scene");
     let path = path.to_string_lossy().into_owned();
     let loaded = Scene::load(&path).map_err(|e| e.to_string());
@@ -666,9 +667,7 @@ fn a_typo_in_a_shape_key_names_file_line_and_field() {
     // Shapes are parsed through a flattened geometry table: the error is placed at the
     // table (line 18), not at the key (line 24); either names the place well enough.
     let path = scratch("scenes").join("shape-typo.toml");
-    let text = SCENE_TEMPLATE
-        .replace("{camera}", GOOD_CAMERA)
-        .replace("{medium}", GOOD_MEDIUM)
+    let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[shape]]\nname = \"floor\"\ntype = \"quad\"\norigin = [0.0, -1.0, 0.0]\n\
            edge_a = [0.0, 0.0, 1.0]\nedge_b = [1.0, 0.0, 0.0]\nalbdo = [0.5, 0.5, 0.5]\n";
     assert_eq!(text.lines().nth(23), Some("albdo = [0.5, 0.5, 0.5]"));
@@ -714,9 +713,7 @@ fn every_built_in_scene_loads() {
 fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
     // The light's table starts at line 18; the key is at line 22.
     let path = scratch("scenes").join("spot-cone.toml");
-    let text = SCENE_TEMPLATE
-        .replace("{camera}", GOOD_CAMERA)
-        .replace("{medium}", GOOD_MEDIUM)
+    let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[light]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\ndirection = [0.0, -1.0, 0.0]\n\
            cone_angle = 120.0\nintensity = [1.0, 1.0, 1.0]\n";
     assert_eq!(text.lines().nth(21), Some("cone_angle = 120.0"));
@@ -728,9 +725,7 @@ fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
 #[test]
 fn a_sphere_shape_loads() {
     let path = scratch("scenes").join("sphere.toml");
-    let text = SCENE_TEMPLATE
-        .replace("{camera}", GOOD_CAMERA)
-        .replace("{medium}", GOOD_MEDIUM)
+    let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[shape]]\nname = \"ball\"\ntype = \"sphere\"\ncentre = [0.0, 0.0, 2.0]\nradius = 0.5\n";
     std::fs::write(&path, &text).expect("write scene");
     let scene = Scene::load(&path.to_string_lossy());
@@ -756,9 +751,7 @@ fn a_wrong_type_names_file_line_and_field() {
 fn a_missing_obj_mesh_names_its_path() {
     let dir = scratch("scenes");
     let path = dir.join("mesh.toml");
-    let text = SCENE_TEMPLATE
-        .replace("{camera}", GOOD_CAMERA)
-        .replace("{medium}", GOOD_MEDIUM)
+    let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[shape]]\nname = \"bunny\"\ntype = \"obj\"\npath = \"meshes/no-such-bunny.obj\"\n";
     std::fs::write(&path, text).expect("write scene");
     let msg = Scene::load(&path.to_string_lossy())

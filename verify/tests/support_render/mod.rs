@@ -48,9 +48,20 @@ pub fn fenced(name: &str, min: [f64; 3], max: [f64; 3], side: u32) -> Scene {
 /// The scene of `text` (named `name` in messages) with its medium bounded by the box
 /// `[min, max]`, as [`fenced`].
 pub fn fence(text: &str, name: &str, min: [f64; 3], max: [f64; 3], side: u32) -> Scene {
+    bound_by(
+        text,
+        name,
+        &format!("type = \"box\"\nmin = {min:?}\nmax = {max:?}"),
+        side,
+    )
+}
+
+/// The scene of `text` with its medium bounded by a shape named `fog` of the given
+/// geometry lines (`type = …` and its keys), at `side × side` pixels.
+pub fn bound_by(text: &str, name: &str, geometry: &str, side: u32) -> Scene {
     assert!(text.contains("[medium]\n"), "{name} has a [medium] table");
     let text = text.replacen("[medium]\n", "[medium]\nbounded_by = \"fog\"\n", 1)
-        + &format!("\n[[shape]]\nname = \"fog\"\ntype = \"box\"\nmin = {min:?}\nmax = {max:?}\n");
+        + &format!("\n[[shape]]\nname = \"fog\"\n{geometry}\n");
     let mut s = Scene::from_text(&text, &format!("{name} (fenced)"), None)
         .unwrap_or_else(|e| panic!("fenced {name}: {e}"));
     assert!(s.medium.is_some_and(|m| m.bounded));
@@ -119,6 +130,15 @@ impl Stat {
 impl std::fmt::Display for Stat {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{:.5e} ± {:.2e} (n = {})", self.mean, self.se, self.n)
+    }
+}
+
+/// Channel `c` of a probe's radiance as a statistic over its passes.
+pub fn probe_stat(res: &photon_verify::render::ProbeResult, c: usize) -> Stat {
+    Stat {
+        mean: res.radiance[c],
+        se: res.standard_error[c],
+        n: res.passes as usize,
     }
 }
 
