@@ -40,93 +40,78 @@ fn check(kernels: &[&str]) {
     );
 }
 
+/// The table's kernels by module: each test below checks one module's rows.
+const TRANSMITTANCE: &[&str] = &[
+    "transmittance",
+    "chord_integral",
+    "affine_chord_integral",
+    "sample_free_flight",
+    "sample_chord",
+];
+const PHASE: &[&str] = &["HG eval", "HG eval_one_minus_cos", "HG sample_cos"];
+const KERNEL: &[&str] = &["kernel box", "kernel Epanechnikov"];
+const GEOMETRY: &[&str] = &[
+    "slab_chord",
+    "Parallelepiped::chord",
+    "ball_chord",
+    "cylinder_chord",
+    "Parallelogram::hit",
+    "closest_approach",
+];
+const JACOBIAN: &[&str] = &[
+    "jacobian::beam_beam",
+    "jacobian::plane_ray",
+    "jacobian::plane_area",
+    "jacobian::volume",
+];
+const ESTIMATOR: &[&str] = &[
+    "qb0d",
+    "qb1d",
+    "qb1d_from",
+    "bb1d (Epanechnikov)",
+    "pb3d",
+    "vb",
+];
+
 #[test]
 fn transmittance_rows_within_bounds() {
-    check(&[
-        "transmittance",
-        "chord_integral",
-        "affine_chord_integral",
-        "sample_free_flight",
-        "sample_chord",
-    ]);
+    check(TRANSMITTANCE);
 }
 
 #[test]
 fn phase_rows_within_bounds() {
-    check(&["HG eval", "HG eval_one_minus_cos", "HG sample_cos"]);
+    check(PHASE);
 }
 
 #[test]
 fn kernel_rows_within_bounds() {
-    check(&["kernel box", "kernel Epanechnikov"]);
+    check(KERNEL);
 }
 
 #[test]
 fn geometry_rows_within_bounds() {
-    check(&[
-        "slab_chord",
-        "Parallelepiped::chord",
-        "ball_chord",
-        "cylinder_chord",
-        "Parallelogram::hit",
-        "closest_approach",
-    ]);
+    check(GEOMETRY);
 }
 
 #[test]
 fn jacobian_rows_within_bounds() {
-    check(&[
-        "jacobian::beam_beam",
-        "jacobian::plane_ray",
-        "jacobian::plane_area",
-        "jacobian::volume",
-    ]);
+    check(JACOBIAN);
 }
 
 #[test]
 fn estimator_rows_within_bounds() {
-    check(&[
-        "qb0d",
-        "qb1d",
-        "qb1d_from",
-        "bb1d (Epanechnikov)",
-        "pb3d",
-        "vb",
-    ]);
+    check(ESTIMATOR);
 }
 
 #[test]
 fn every_kernel_is_checked_above() {
-    // A kernel added to the table without a test line above would go unchecked.
-    let listed = [
-        "transmittance",
-        "chord_integral",
-        "affine_chord_integral",
-        "sample_free_flight",
-        "sample_chord",
-        "HG eval",
-        "HG eval_one_minus_cos",
-        "HG sample_cos",
-        "kernel box",
-        "kernel Epanechnikov",
-        "slab_chord",
-        "Parallelepiped::chord",
-        "ball_chord",
-        "cylinder_chord",
-        "Parallelogram::hit",
-        "closest_approach",
-        "jacobian::beam_beam",
-        "jacobian::plane_ray",
-        "jacobian::plane_area",
-        "jacobian::volume",
-        "qb0d",
-        "qb1d",
-        "qb1d_from",
-        "bb1d (Epanechnikov)",
-        "pb3d",
-        "vb",
-    ];
+    // A kernel added to the table without a module list above would go unchecked.
+    let modules = [TRANSMITTANCE, PHASE, KERNEL, GEOMETRY, JACOBIAN, ESTIMATOR];
     for e in &report().entries {
-        assert!(listed.contains(&e.kernel), "{} is not checked", e.kernel);
+        assert!(
+            modules.iter().any(|m| m.contains(&e.kernel)),
+            "{} is not checked",
+            e.kernel
+        );
     }
 }

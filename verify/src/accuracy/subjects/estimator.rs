@@ -128,27 +128,29 @@ const QB1D_ORACLE: fn(&[R]) -> Option<Vec<R>> = |x| {
     Some(vec![ss.sq() * fp * phi * integral / (2.0 * rr * jac)])
 };
 
+/// `qb1d`, or (`from_view`) `qb1d_from` with the plane viewed from the segment's
+/// origin, on one input vector.
+fn qb1d_eval(x: &[f64], from_view: bool) -> Option<Vec<f64>> {
+    let mut r = In::new(x);
+    let m = medium(&mut r)?;
+    let (p, a, b) = (r.v3(), edge(&mut r), edge(&mut r));
+    let plane = PhotonPlane::new(p, a, b, r.f())?;
+    let seg = segment(&mut r)?;
+    let (radius, u, cv) = (r.f(), [0.5], ChordSampling::ControlVariate);
+    let c = if from_view {
+        let view = plane.view_from(seg.origin(), radius);
+        qb1d_from(&m, &view, &seg, &u, cv, |_, _, _| true)
+    } else {
+        qb1d(&m, &plane, &seg, radius, &u, cv, |_, _, _| true)
+    }?;
+    Some(vec![c.value])
+}
+
 static QB1D: Subject = Subject {
     name: "qb1d",
     inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
     rows: ROWS,
-    eval: |x| {
-        let mut r = In::new(x);
-        let m = medium(&mut r)?;
-        let (p, a, b) = (r.v3(), edge(&mut r), edge(&mut r));
-        let plane = PhotonPlane::new(p, a, b, r.f())?;
-        let seg = segment(&mut r)?;
-        let c = qb1d(
-            &m,
-            &plane,
-            &seg,
-            r.f(),
-            &[0.5],
-            ChordSampling::ControlVariate,
-            |_, _, _| true,
-        )?;
-        Some(vec![c.value])
-    },
+    eval: |x| qb1d_eval(x, false),
     oracle: QB1D_ORACLE,
 };
 
@@ -158,23 +160,7 @@ static QB1D_FROM: Subject = Subject {
     name: "qb1d_from",
     inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
     rows: ROWS,
-    eval: |x| {
-        let mut r = In::new(x);
-        let m = medium(&mut r)?;
-        let (p, a, b) = (r.v3(), edge(&mut r), edge(&mut r));
-        let plane = PhotonPlane::new(p, a, b, r.f())?;
-        let seg = segment(&mut r)?;
-        let view = plane.view_from(seg.origin(), r.f());
-        let c = qb1d_from(
-            &m,
-            &view,
-            &seg,
-            &[0.5],
-            ChordSampling::ControlVariate,
-            |_, _, _| true,
-        )?;
-        Some(vec![c.value])
-    },
+    eval: |x| qb1d_eval(x, true),
     oracle: QB1D_ORACLE,
 };
 
@@ -548,43 +534,33 @@ pub fn cases() -> Vec<Case> {
             })
         };
     }
-    case!(QB0D, Typical, |g| plane_inputs(g, Typical, false));
-    case!(QB0D, SmallDepth, |g| plane_inputs(g, SmallDepth, false));
-    case!(QB0D, HugeDepth, |g| plane_inputs(g, HugeDepth, false));
-    case!(QB0D, Grazing, |g| plane_inputs(g, Grazing, false));
-    case!(QB0D, ParallelEdges, |g| plane_inputs(
-        g,
-        ParallelEdges,
-        false
-    ));
-    case!(QB0D, ForwardPhase, |g| plane_inputs(g, ForwardPhase, false));
-    case!(QB0D, Far, |g| plane_inputs(g, Far, false));
-    case!(QB1D, Typical, |g| plane_inputs(g, Typical, true));
-    case!(QB1D, SmallDepth, |g| plane_inputs(g, SmallDepth, true));
-    case!(QB1D, HugeDepth, |g| plane_inputs(g, HugeDepth, true));
-    case!(QB1D, Grazing, |g| plane_inputs(g, Grazing, true));
-    case!(QB1D, ParallelEdges, |g| plane_inputs(
-        g,
-        ParallelEdges,
-        true
-    ));
-    case!(QB1D, ForwardPhase, |g| plane_inputs(g, ForwardPhase, true));
-    case!(QB1D, Far, |g| plane_inputs(g, Far, true));
-    case!(QB1D_FROM, Typical, |g| plane_inputs(g, Typical, true));
-    case!(QB1D_FROM, SmallDepth, |g| plane_inputs(g, SmallDepth, true));
-    case!(QB1D_FROM, HugeDepth, |g| plane_inputs(g, HugeDepth, true));
-    case!(QB1D_FROM, Grazing, |g| plane_inputs(g, Grazing, true));
-    case!(QB1D_FROM, ParallelEdges, |g| plane_inputs(
-        g,
-        ParallelEdges,
-        true
-    ));
-    case!(QB1D_FROM, ForwardPhase, |g| plane_inputs(
-        g,
-        ForwardPhase,
-        true
-    ));
-    case!(QB1D_FROM, Far, |g| plane_inputs(g, Far, true));
+    // The plane estimators' regimes (`blurred`: with a slab half-width).
+    macro_rules! plane_cases {
+        ($subject:expr, $blurred:expr) => {
+            case!($subject, Typical, |g| plane_inputs(g, Typical, $blurred));
+            case!($subject, SmallDepth, |g| plane_inputs(
+                g, SmallDepth, $blurred
+            ));
+            case!($subject, HugeDepth, |g| plane_inputs(
+                g, HugeDepth, $blurred
+            ));
+            case!($subject, Grazing, |g| plane_inputs(g, Grazing, $blurred));
+            case!($subject, ParallelEdges, |g| plane_inputs(
+                g,
+                ParallelEdges,
+                $blurred
+            ));
+            case!($subject, ForwardPhase, |g| plane_inputs(
+                g,
+                ForwardPhase,
+                $blurred
+            ));
+            case!($subject, Far, |g| plane_inputs(g, Far, $blurred));
+        };
+    }
+    plane_cases!(QB0D, false);
+    plane_cases!(QB1D, true);
+    plane_cases!(QB1D_FROM, true);
     case!(BB1D, Typical, |g| beam_inputs(g, Typical));
     case!(BB1D, SmallDepth, |g| beam_inputs(g, SmallDepth));
     case!(BB1D, HugeDepth, |g| beam_inputs(g, HugeDepth));
