@@ -138,17 +138,35 @@ impl Segment {
         s_ref: f64,
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
+        self.clip_within(s_ref, (f64::NEG_INFINITY, f64::INFINITY), constraints)
+    }
+
+    /// [`clip`](Self::clip) inside the window `[lo_c, hi_c]` of `σ` that another
+    /// constraint, already solved, leaves (finite or infinite, not NaN).
+    #[inline(always)]
+    fn clip_within<const N: usize>(
+        &self,
+        s_ref: f64,
+        window: (f64, f64),
+        constraints: [(Affine, f64, f64); N],
+    ) -> Option<LocalChord> {
         let inv = constraints.map(|(c, _, _)| 1.0 / c.rate);
-        // One test for the whole set: a NaN or infinite reciprocal or offset makes the
-        // sum non-finite (so may two infinite offsets of opposite signs, which the
-        // careful path then sorts out).
-        let check = (1..N).fold(inv[0] + constraints[0].0.at0, |acc, i| {
-            acc + (inv[i] + constraints[i].0.at0)
-        });
-        if !(check.abs() < f64::INFINITY) {
-            return self.clip_careful(s_ref, constraints);
+        if !clippable(0.0, constraints, inv) {
+            return self.clip_careful(s_ref, window, constraints);
         }
-        let (mut lo_c, mut hi_c) = (f64::NEG_INFINITY, f64::INFINITY);
+        self.clip_clippable(s_ref, window, constraints, inv)
+    }
+
+    /// [`clip_within`](Self::clip_within) for constraints that pass [`clippable`]
+    /// with their reciprocal rates `inv`.
+    #[inline(always)]
+    fn clip_clippable<const N: usize>(
+        &self,
+        s_ref: f64,
+        (mut lo_c, mut hi_c): (f64, f64),
+        constraints: [(Affine, f64, f64); N],
+        inv: [f64; N],
+    ) -> Option<LocalChord> {
         for ((c, lo, hi), inv) in constraints.into_iter().zip(inv) {
             let (l, h) = crossings(c, lo, hi, inv);
             lo_c = crate::math::max_or_second(l, lo_c);
@@ -157,8 +175,8 @@ impl Segment {
         self.local_chord(s_ref, lo_c, hi_c)
     }
 
-    /// [`clip`](Self::clip) for constraints with a non-finite reciprocal rate or
-    /// offset: a coordinate constant along the segment (to f64 range) is all or
+    /// [`clip_within`](Self::clip_within) for constraints with a non-finite reciprocal
+    /// rate or offset: a coordinate constant along the segment (to f64 range) is all or
     /// nothing, a NaN offset gives `None`, an infinite one (with a finite rate) an
     /// empty chord.
     #[cold]
@@ -166,9 +184,9 @@ impl Segment {
     fn clip_careful<const N: usize>(
         &self,
         s_ref: f64,
+        (mut lo_s, mut hi_s): (f64, f64),
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
-        let (mut lo_s, mut hi_s) = (f64::NEG_INFINITY, f64::INFINITY);
         for (c, lo, hi) in constraints {
             let inv = 1.0 / c.rate;
             if c.at0.is_nan() {
@@ -234,6 +252,20 @@ impl Segment {
         let s_ref = -q.dot(self.dir);
         (s_ref, q + self.dir * s_ref)
     }
+}
+
+/// Whether `extra` and every constraint's offset and reciprocal rate `inv` are finite,
+/// by one test of their sum: a NaN or infinite term makes it non-finite (so may two
+/// infinite offsets of opposite signs, or a sum that overflows, which the caller's
+/// careful path then sorts out).
+#[inline(always)]
+fn clippable<const N: usize>(
+    extra: f64,
+    constraints: [(Affine, f64, f64); N],
+    inv: [f64; N],
+) -> bool {
+    let sum = (0..N).fold(extra, |acc, i| acc + (inv[i] + constraints[i].0.at0));
+    sum.abs() < f64::INFINITY
 }
 
 /// Where `lo ≤ c(σ) ≤ hi` holds, `[σ_lo, σ_hi]`, for `inv = 1 / c.rate` finite and
@@ -383,22 +415,32 @@ pub struct SlabChord {
     pub local_alpha: Affine,
     /// `β(σ)`.
     pub local_beta: Affine,
+    /// `α(0)` and `β(0)`, formed where the coordinates are read off (the segment's
+    /// origin or the foot point), not carried back from `s_ref`, which may lie farther
+    /// along the segment than the chord's distance from `p`.
+    at_origin: [f64; 2],
 }
 
 impl SlabChord {
-    /// `α(s)` of the foot point of `y(s)` on the plane. (Formed on demand: an
-    /// estimator integrates in `σ` and never needs it.)
+    /// `α(s)` of the foot point of `y(s)` on the plane. (An estimator integrates in
+    /// `σ` and never needs it.)
     #[inline]
     #[must_use]
     pub fn alpha(&self) -> Affine {
-        self.local_alpha.to_global(self.local.s_ref)
+        Affine {
+            at0: self.at_origin[0],
+            rate: self.local_alpha.rate,
+        }
     }
 
     /// `β(s)` of the foot point of `y(s)` on the plane.
     #[inline]
     #[must_use]
     pub fn beta(&self) -> Affine {
-        self.local_beta.to_global(self.local.s_ref)
+        Affine {
+            at0: self.at_origin[1],
+            rate: self.local_beta.rate,
+        }
     }
 }
 
@@ -558,26 +600,86 @@ impl Parallelogram {
     /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a
     /// face gives all of its range or nothing. The chord length of a grazing ray is
     /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad. The chord is
-    /// measured from the foot of the perpendicular from `p` (clamped into the
-    /// segment). Where a coordinate there lies more than 1024 half-widths outside its
-    /// range (`r` for the height, ½ for `α`, `β`), it is measured instead from the
-    /// middle of the narrowest constraint's crossing (clamped), the coordinates carried
-    /// there from the foot along the segment: every coordinate is then within a few
-    /// half-widths of its range wherever the chord is, so an end on a face is placed to
-    /// below `2^10 ε` of that constraint's crossing length `2w / |rate|`, plus the
-    /// rounding `δ` of the coordinate at the reference (about `ε |o − p|` times its
-    /// gradient) over its rate. A chord between the two faces of one constraint (the
-    /// same `δ` moves both ends) therefore has its length to below `2^10 ε` relative
-    /// (down to chords shorter than the ulp of their own position, where `δ` leaves
-    /// `ε δ` over the half-width); any other chord — between faces of two constraints,
-    /// or cut short by the segment's end — keeps those absolute errors at its ends,
-    /// large beside its length when it is short (near a corner of the prism, or where a
-    /// steep coordinate of nearly parallel edges crosses it slowly; checked in
-    /// `tests/quadrature.rs` against each end's conditioning). A coordinate that far
-    /// out and constant along the segment gives `None` at once.
+    /// measured from the point where the segment's line crosses the plane (clamped
+    /// into the segment), so the height's constraint is the window `±r / |w_c·n̂|`
+    /// about it, its length rounded once. Where `α` or `β` there lies more than 1024
+    /// half-widths (½) outside its range, or the segment grazes the plane
+    /// (`|w_c·n̂| < 1/1024`, so that the crossing may lie more than 1024 `|o − p|`
+    /// along it, or nowhere), the chord is measured from the foot of the
+    /// perpendicular from `p` instead (clamped into the segment), and where a
+    /// coordinate there lies more than 1024 half-widths outside its range (`r` for the
+    /// height), from the middle of the narrowest constraint's crossing (clamped), the
+    /// coordinates carried there from the foot along the segment. Every coordinate is
+    /// then within a few half-widths of its range wherever the chord is, so an end on a
+    /// face is placed to below `2^10 ε` of that constraint's crossing length
+    /// `2w / |rate|`, plus the rounding `δ` of the coordinate at the reference (about
+    /// `ε |o − p|` times its gradient) over its rate. A chord between the two faces of
+    /// one constraint (the same `δ` moves both ends) therefore has its length to below
+    /// `2^10 ε` relative (down to chords shorter than the ulp of their own position,
+    /// where `δ` leaves `ε δ` over the half-width); any other chord — between faces of
+    /// two constraints, or cut short by the segment's end — keeps those absolute
+    /// errors at its ends, large beside its length when it is short (near a corner of
+    /// the prism, or where a steep coordinate of nearly parallel edges crosses it
+    /// slowly; checked in `tests/quadrature.rs` against each end's conditioning). A
+    /// coordinate that far out and constant along the segment gives `None` at once.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
+        let (alpha, beta, h) = self.coordinates(seg.origin);
+        let along = |at0: f64, grad: DVec3| Affine {
+            at0,
+            rate: seg.dir.dot(grad),
+        };
+        let at_origin = [alpha, beta];
+        let along_s = [along(alpha, self.dual_a), along(beta, self.dual_b)];
+        let inv = 1.0 / seg.dir.dot(self.normal);
+        // The crossing of the plane, where `h = 0`, and the window's half-length.
+        let s_cross = -h * inv;
+        let half = r * inv.abs();
+        let s_ref = seg.clamp(s_cross);
+        let [alpha, beta] = along_s.map(|c| Affine {
+            at0: c.at(s_ref),
+            rate: c.rate,
+        });
+        let constraints = [(alpha, 0.0, 1.0), (beta, 0.0, 1.0)];
+        let inv_ab = constraints.map(|(c, _, _)| 1.0 / c.rate);
+        // With `r > 0`, a finite window means a finite `r` and height reciprocal; the
+        // foot's form handles every other case (a constant coordinate among them).
+        let finite = r > 0.0 && clippable(s_cross + half, constraints, inv_ab);
+        // The crossing of a grazing segment can lie farther along it than 1024
+        // |o − p|, beyond the distances to which coordinates carried back from it
+        // stay local.
+        let near = inv.abs() <= SLAB_REREFERENCE && within_plane_reach(alpha.at0, beta.at0);
+        if !(finite && near) {
+            return self.slab_chord_foot(seg, r);
+        }
+        // Exactly 0 unless the crossing lies beyond the segment.
+        let centre = s_cross - s_ref;
+        let window = (centre - half, centre + half);
+        let local = seg.clip_clippable(s_ref, window, constraints, inv_ab)?;
+        Some(SlabChord {
+            chord: local.global,
+            local,
+            local_alpha: alpha,
+            local_beta: beta,
+            at_origin,
+        })
+    }
+
+    /// [`slab_chord`](Self::slab_chord) for a [`Viewpoint`] that cannot serve a
+    /// segment, out of its hot path.
+    #[cold]
+    #[inline(never)]
+    fn slab_chord_elsewhere(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
+        self.slab_chord(seg, r)
+    }
+
+    /// [`slab_chord`](Self::slab_chord) measured from the foot of the perpendicular
+    /// from `p`, for a segment that crosses the plane far outside the parallelogram,
+    /// grazes it, or has a coordinate constant along it, and for a bad `r`.
+    #[cold]
+    #[inline(never)]
+    fn slab_chord_foot(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
         if !crate::math::is_positive_finite(r) {
             return None;
         }
@@ -608,6 +710,7 @@ impl Parallelogram {
             local,
             local_alpha: alpha,
             local_beta: beta,
+            at_origin: [alpha, beta].map(|c| c.to_global(s_ref).at0),
         })
     }
 
@@ -680,7 +783,8 @@ impl Parallelogram {
     pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint<'_> {
         let q = o - self.origin;
         let coords = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
-        // The condition under which `slab_chord` measures from its foot.
+        // The condition under which `slab_chord`'s foot-referenced form measures from
+        // its foot.
         let near = within_reference_reach(coords, r);
         Viewpoint {
             frame: self,
@@ -715,11 +819,16 @@ impl Viewpoint<'_> {
     ///
     /// The chord is measured from the segment's origin `o` (`s_ref = 0`) where every
     /// coordinate there is within 1024 half-widths of its range, the condition under
-    /// which `slab_chord` measures from its foot point: an end on a face carries the
-    /// same terms as there (below `2^10 ε` of the constraint's crossing length, plus
-    /// the coordinate's rounding at `o`, about `ε |o − p|` times its gradient, over its
-    /// rate) and its own rounding in `s`, `ε s`, which the first terms bound up to the
-    /// plane's size (`|∇c| / |rate| ≥ 1` and `s ≤ |o − p|` plus the plane's extent).
+    /// which `slab_chord`, where it cannot use the plane's crossing, measures from its
+    /// foot point: an end on a face carries the same terms as there (below `2^10 ε` of
+    /// the constraint's crossing length, plus the coordinate's rounding at `o`, about
+    /// `ε |o − p|` times its gradient, over its rate) and its own rounding in `s`,
+    /// `ε s`, which the first terms bound up to the plane's size (`|∇c| / |rate| ≥ 1`
+    /// and `s ≤ |o − p|` plus the plane's extent). This is cheaper per segment than
+    /// `slab_chord`'s crossing reference (which needs a clamp, two multiply-adds and
+    /// a reach test per segment) and less accurate: the two faces of the height are
+    /// each rounded at `ε s`, so a chord between them has its length to about
+    /// `ε s / (2r / |w_c·n̂|)` relative rather than `slab_chord`'s few ulp.
     /// Elsewhere — a camera more than 1024 `r` from the plane, a plane small beside its
     /// distance, a segment that does not start at `o` exactly, a non-positive `r` —
     /// this is `slab_chord` itself.
@@ -728,7 +837,7 @@ impl Viewpoint<'_> {
     pub fn slab_chord(&self, seg: &Segment) -> Option<SlabChord> {
         let (f, [h, alpha, beta], r) = (self.frame, self.coords, self.r);
         if !(self.near && seg.origin == self.origin) {
-            return f.slab_chord(seg, r);
+            return f.slab_chord_elsewhere(seg, r);
         }
         let along = |at0: f64, grad: DVec3| Affine {
             at0,
@@ -751,8 +860,14 @@ impl Viewpoint<'_> {
 /// of it once `w < ε |c|`).
 #[inline(always)]
 fn within_reference_reach([h, alpha, beta]: [f64; 3], r: f64) -> bool {
+    within_plane_reach(alpha, beta) && h.abs() <= SLAB_REREFERENCE * r
+}
+
+/// The part of [`within_reference_reach`] on `α` and `β`.
+#[inline(always)]
+fn within_plane_reach(alpha: f64, beta: f64) -> bool {
     let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
-    off_plane <= 0.5 * SLAB_REREFERENCE && h.abs() <= SLAB_REREFERENCE * r
+    off_plane <= 0.5 * SLAB_REREFERENCE
 }
 
 /// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
@@ -1490,6 +1605,25 @@ mod tests {
         }
         let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0), r);
         assert_eq!(nan.slab_chord(&seg), plane.slab_chord(&seg, r));
+    }
+
+    /// A chord between the slab's two faces keeps its length to a few ulp where the
+    /// plane's corner is far from the crossing: measured from the crossing, its ends
+    /// are `±r / |w_c·n̂|` about it. The expected value is the closed form `2r / |w_z|`
+    /// for the plane `z = 0` (one rounding). From the corner's foot (here the
+    /// segment's origin, clamped), the ends `(1 ∓ r) / 0.8` are each rounded at the
+    /// ulp of 1.25, about 400 ε of this chord.
+    #[test]
+    fn slab_chord_length_is_exact_far_from_the_corner() {
+        let plane = Parallelogram::new(DVec3::ZERO, DVec3::X * 1000.0, DVec3::Y * 1000.0).unwrap();
+        let r = 1e-3;
+        let dir = DVec3::new(0.48, 0.36, -0.8);
+        let seg = Segment::new(DVec3::new(900.0, 900.0, 1.0), dir, 0.0, 10.0).unwrap();
+        let c = plane.slab_chord(&seg, r).unwrap();
+        let want = 2.0 * r / dir.z.abs();
+        let err = (c.local.span.length() - want).abs() / want;
+        assert!(err <= 4.0 * f64::EPSILON, "relative error {err:e}");
+        assert!((c.chord.length() - want).abs() <= 1e-12 * want);
     }
 
     #[test]

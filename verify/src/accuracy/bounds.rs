@@ -231,7 +231,7 @@ pub const BOUNDS: &[Bound] = &[
         "value",
         None,
         64.0,
-        "qb1d with the chord measured from the camera (`Viewpoint::slab_chord`): its ends are rounded at their distance s from it, ε s against a chord Δ, which the inputs' conditioning does not include; measured 15 ε (typical) and 46 ε (small τ, the generator's shortest chords), ≤ 2.3 ε elsewhere (far cameras fall back to slab_chord)",
+        "qb1d with the chord measured from the camera (`Viewpoint::slab_chord`): its ends are rounded at their distance s from it, ε s against a chord Δ, which the inputs' conditioning does not include; measured 10 ε (typical) and 46 ε (small τ, the generator's shortest chords), ≤ 2.5 ε elsewhere (far cameras fall back to slab_chord); slab_chord itself measures from the plane's crossing and gives qb1d ≤ 4 ε",
     ),
     b(
         "bb1d (Epanechnikov)",
