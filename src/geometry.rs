@@ -151,7 +151,7 @@ impl Segment {
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
         let inv = constraints.map(|(c, _, _)| 1.0 / c.rate);
-        if !clippable(0.0, constraints, inv) {
+        if !(terms_sum(constraints, inv).abs() < f64::INFINITY) {
             return self.clip_careful(s_ref, window, constraints);
         }
         self.clip_clippable(s_ref, window, constraints, inv)
@@ -264,8 +264,15 @@ fn clippable<const N: usize>(
     constraints: [(Affine, f64, f64); N],
     inv: [f64; N],
 ) -> bool {
-    let sum = (0..N).fold(extra, |acc, i| acc + (inv[i] + constraints[i].0.at0));
-    sum.abs() < f64::INFINITY
+    (extra + terms_sum(constraints, inv)).abs() < f64::INFINITY
+}
+
+/// The sum of the constraints' offsets and reciprocal rates, the terms of [`clippable`].
+#[inline(always)]
+fn terms_sum<const N: usize>(constraints: [(Affine, f64, f64); N], inv: [f64; N]) -> f64 {
+    (1..N).fold(inv[0] + constraints[0].0.at0, |acc, i| {
+        acc + (inv[i] + constraints[i].0.at0)
+    })
 }
 
 /// Where `lo ≤ c(σ) ≤ hi` holds, `[σ_lo, σ_hi]`, for `inv = 1 / c.rate` finite and
@@ -691,10 +698,12 @@ impl Parallelogram {
         if !within_reference_reach([height.at0, alpha.at0, beta.at0], r) {
             return self.slab_chord_far(seg, r, s_foot, [height, alpha, beta]);
         }
-        self.slab_chord_at(seg, r, s_foot, [height, alpha, beta])
+        let at_origin = [alpha, beta].map(|c| c.to_global(s_foot).at0);
+        self.slab_chord_at(seg, r, s_foot, [height, alpha, beta], at_origin)
     }
 
-    /// The slab chord with the coordinates `[height, α, β]` referred to `s_ref`.
+    /// The slab chord with the coordinates `[height, α, β]` referred to `s_ref`, and
+    /// `α(0)`, `β(0)` as [`SlabChord::alpha`] and [`SlabChord::beta`] give them.
     #[inline(always)]
     fn slab_chord_at(
         &self,
@@ -702,6 +711,7 @@ impl Parallelogram {
         r: f64,
         s_ref: f64,
         [height, alpha, beta]: [Affine; 3],
+        at_origin: [f64; 2],
     ) -> Option<SlabChord> {
         let [(h0, h1), (a0, a1), (b0, b1)] = slab_ranges(r);
         let local = seg.clip(s_ref, [(height, h0, h1), (alpha, a0, a1), (beta, b0, b1)])?;
@@ -710,7 +720,7 @@ impl Parallelogram {
             local,
             local_alpha: alpha,
             local_beta: beta,
-            at_origin: [alpha, beta].map(|c| c.to_global(s_ref).at0),
+            at_origin,
         })
     }
 
@@ -748,12 +758,13 @@ impl Parallelogram {
             }
         }
         let s_ref = narrowest.map_or(s_foot, |(_, shift)| seg.clamp(s_foot + shift));
+        let at_origin = [coords[1], coords[2]].map(|c| c.to_global(s_foot).at0);
         let d = s_ref - s_foot;
         let coords = coords.map(|c| Affine {
             at0: c.at0 + c.rate * d,
             rate: c.rate,
         });
-        self.slab_chord_at(seg, r, s_ref, coords)
+        self.slab_chord_at(seg, r, s_ref, coords, at_origin)
     }
 
     /// The slab of half-width `r` seen from the point `o`: the coordinates `(h, α, β)`
@@ -813,7 +824,9 @@ impl Viewpoint<'_> {
     /// [`Parallelogram::slab_chord`] (with the viewpoint's `r`) for a segment that
     /// starts at the viewpoint's point, with the coordinates there precomputed: per
     /// segment three dot products (the rates along `w_c`), three reciprocals and the
-    /// clipping. The same chord as `slab_chord` to within the error terms below.
+    /// clipping, after an early `None` for a segment that ends before the slab's faces
+    /// or starts beyond them (one dot product and one reciprocal). The same chord as
+    /// `slab_chord` to within the error terms below.
     ///
     /// # Numerics
     ///
@@ -843,12 +856,18 @@ impl Viewpoint<'_> {
             at0,
             rate: seg.dir.dot(grad),
         };
-        let coords = [
-            along(h, f.normal),
-            along(alpha, f.dual_a),
-            along(beta, f.dual_b),
-        ];
-        f.slab_chord_at(seg, r, 0.0, coords)
+        let height = along(h, f.normal);
+        // The slab's faces first: a segment that ends before the slab (a camera ray
+        // stopped by a surface in front of the plane) or starts beyond it has no
+        // chord, and a renderer meets many. These are the clip's own crossings, so the
+        // answer is the clip's; a non-finite reciprocal gives infinite or NaN crossings,
+        // which fail these tests where the clip's careful path must decide.
+        let (enter, leave) = crossings(height, -r, r, 1.0 / height.rate);
+        if enter > seg.s_max || leave < seg.s_min {
+            return None;
+        }
+        let coords = [height, along(alpha, f.dual_a), along(beta, f.dual_b)];
+        f.slab_chord_at(seg, r, 0.0, coords, [alpha, beta])
     }
 }
 
@@ -1605,6 +1624,21 @@ mod tests {
         }
         let nan = plane.viewpoint(DVec3::new(f64::NAN, 0.0, 1.0), r);
         assert_eq!(nan.slab_chord(&seg), plane.slab_chord(&seg, r));
+        // Segments that stop before the slab ([0.875, 1.125] along −z) or start
+        // beyond it have no chord (the viewpoint's early exit); ones that reach into it
+        // by a little do.
+        let view = plane.viewpoint(o, r);
+        for (s_min, s_max, some) in [
+            (0.0, 0.87, false),
+            (1.13, 4.0, false),
+            (0.0, 0.88, true),
+            (1.12, 4.0, true),
+        ] {
+            let part = Segment::new(o, DVec3::NEG_Z, s_min, s_max).unwrap();
+            let got = view.slab_chord(&part);
+            assert_eq!(got.is_some(), some, "[{s_min}, {s_max}]");
+            assert_eq!(got.is_some(), plane.slab_chord(&part, r).is_some());
+        }
     }
 
     /// A chord between the slab's two faces keeps its length to a few ulp where the
