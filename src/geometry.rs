@@ -843,13 +843,13 @@ impl Viewpoint<'_> {
     /// each rounded at `ε s`, so a chord between them has its length to about
     /// `ε s / (2r / |w_c·n̂|)` relative rather than `slab_chord`'s few ulp.
     /// Elsewhere — a camera more than 1024 `r` from the plane, a plane small beside its
-    /// distance, a segment that does not start at `o` exactly, a non-positive `r` —
+    /// distance, a segment that does not start at `o` bit for bit, a non-positive `r` —
     /// this is `slab_chord` itself.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment) -> Option<SlabChord> {
         let (f, [h, alpha, beta], r) = (self.frame, self.coords, self.r);
-        if !(self.near && seg.origin == self.origin) {
+        if !(self.near && same_point(seg.origin, self.origin)) {
             return f.slab_chord_elsewhere(seg, r);
         }
         let along = |at0: f64, grad: DVec3| Affine {
@@ -869,6 +869,14 @@ impl Viewpoint<'_> {
         let coords = [height, along(alpha, f.dual_a), along(beta, f.dual_b)];
         f.slab_chord_at(seg, r, 0.0, coords, [alpha, beta])
     }
+}
+
+/// Whether `a` and `b` are the same point bit for bit (so `−0.0` differs from `0.0`,
+/// and a NaN is its own bits), by one integer test instead of three float compares.
+#[inline(always)]
+fn same_point(a: DVec3, b: DVec3) -> bool {
+    let diff = |x: f64, y: f64| x.to_bits() ^ y.to_bits();
+    (diff(a.x, b.x) | diff(a.y, b.y) | diff(a.z, b.z)) == 0
 }
 
 /// Whether a point with slab coordinates `[h, α, β]` may serve as a slab chord's
