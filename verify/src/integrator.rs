@@ -1020,12 +1020,15 @@ fn shadow_test<'a>(
     skipped: &'a mut u64,
 ) -> impl FnMut(DVec3, DVec3, f64) -> bool + 'a {
     move |p, d, dist| {
+        // The ray's arguments are used on the first branch alone, so the compiler can
+        // leave them unformed for a primitive that nothing can block.
         if shadows.any() {
             *rays += 1;
+            shadows.visible(scene, p, d, dist)
         } else {
             *skipped += 1;
+            true
         }
-        shadows.visible(scene, p, d, dist)
     }
 }
 

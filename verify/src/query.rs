@@ -454,7 +454,7 @@ pub(crate) fn pixel_spans(
         let (y0, y1) = (y as f64 - m, y as f64 + 1.0 + m);
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for (k, &a) in poly.iter().enumerate() {
-            let b = poly[(k + 1) % poly.len()];
+            let b = poly[if k + 1 == poly.len() { 0 } else { k + 1 }];
             if y0 <= a.1 && a.1 <= y1 {
                 (lo, hi) = (lo.min(a.0), hi.max(a.0));
             }
