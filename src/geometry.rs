@@ -15,12 +15,14 @@ use glam::DVec3;
 /// about 4 correct digits.
 pub const DEGENERACY_THRESHOLD: f64 = 1e-12;
 
-/// A slab chord is referred to another point than the corner's foot when a coordinate
-/// there (height, `α` or `β`) is more than this many half-widths outside its range:
-/// below it the chord's length loses at most `log2(SLAB_REREFERENCE)` bits (a relative
-/// error under `2^10 ε`), and a renderer's slabs (`r` about 1 % of the scene, heights
-/// up to the scene's size) and planes seen from within the scene never pay for the
-/// move.
+/// A slab chord is referred to another point than its usual one (the plane's crossing,
+/// or for the segments that cannot use it the corner's foot) when a coordinate there
+/// (height, `α` or `β`) is more than this many half-widths outside its range: below it
+/// the chord's length loses at most `log2(SLAB_REREFERENCE)` bits (a relative error
+/// under `2^10 ε`), and a renderer's slabs (`r` about 1 % of the scene, heights up to
+/// the scene's size) and planes seen from within the scene never pay for the move. A
+/// segment with `|w_c·n̂|` below its reciprocal grazes the plane and is referred to
+/// the foot, not the crossing (which may lie that many times `|o − p|` along it).
 const SLAB_REREFERENCE: f64 = 1024.0;
 
 /// A camera segment `y(s) = o + s w_c`, `s ∈ [s_min, s_max]`, with `w_c` unit and
