@@ -227,7 +227,7 @@ impl Segment {
     }
 
     /// `s` moved into `[s_min, s_max]`, as two selects (`maxsd`, `minsd`); NaN gives
-    /// `s_max`. (`f64::clamp` also asserts `s_min ≤ s_max`, which `new` guarantees.)
+    /// `s_min`. (`f64::clamp` also asserts `s_min ≤ s_max`, which `new` guarantees.)
     #[inline(always)]
     fn clamp(&self, s: f64) -> f64 {
         crate::math::min_or_second(crate::math::max_or_second(s, self.s_min), self.s_max)
@@ -361,8 +361,15 @@ impl Affine {
     /// `y(s₀) − origin` at the parameter `s₀` where the coordinate is wanted as `at0`.
     #[inline]
     fn along(seg: &Segment, local_origin: DVec3, grad: DVec3) -> Self {
+        Self::starting(seg, local_origin.dot(grad), grad)
+    }
+
+    /// The coordinate whose gradient in space is `grad`, along `seg`, from its value
+    /// `at0` at the parameter where it is wanted as `at0`.
+    #[inline(always)]
+    fn starting(seg: &Segment, at0: f64, grad: DVec3) -> Self {
         Self {
-            at0: local_origin.dot(grad),
+            at0,
             rate: seg.dir.dot(grad),
         }
     }
@@ -373,12 +380,14 @@ impl Affine {
 /// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the
 /// area. The edges are not stored: `a = |a × b| (dual_b × n̂)` and
 /// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
-/// them. 104 bytes, so a photon plane fits in 128. Queries refer to the point of the
-/// segment nearest `p`, clamped into the segment's range, so a plane much larger than
-/// the segment is measured from the part of it near the segment; a slab chord with a
-/// coordinate there far outside its range is referred to the middle of its narrowest
-/// constraint's crossing instead, so a slab or an edge far thinner than its distance
-/// from that point keeps its length.
+/// them. 104 bytes, so a photon plane fits in 128. Queries refer to a point of the
+/// segment near the plane, clamped into the segment's range, so a plane much larger
+/// than the segment is measured from the part of it near the segment: the hit and
+/// the slab chord of a grazing segment to the point nearest `p`, the slab chord
+/// otherwise to the segment's crossing of the plane; a slab chord with a coordinate
+/// there far outside its range is referred to the middle of its narrowest constraint's
+/// crossing instead, so a slab or an edge far thinner than its distance from that point
+/// keeps its length.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -424,13 +433,25 @@ pub struct SlabChord {
     pub local_alpha: Affine,
     /// `β(σ)`.
     pub local_beta: Affine,
-    /// `α(0)` and `β(0)`, formed where the coordinates are read off (the segment's
-    /// origin or the foot point), not carried back from `s_ref`, which may lie farther
-    /// along the segment than the chord's distance from `p`.
+    /// `α(0)` and `β(0)`, formed at the segment's origin or carried back from the foot
+    /// point, never from a reference that may lie farther along the segment than the
+    /// chord's distance from `p`.
     at_origin: [f64; 2],
 }
 
 impl SlabChord {
+    /// The chord `local` with `α(σ)`, `β(σ)` and `α(0)`, `β(0)`.
+    #[inline(always)]
+    fn new(local: LocalChord, [alpha, beta]: [Affine; 2], at_origin: [f64; 2]) -> Self {
+        Self {
+            chord: local.global,
+            local,
+            local_alpha: alpha,
+            local_beta: beta,
+            at_origin,
+        }
+    }
+
     /// `α(s)` of the foot point of `y(s)` on the plane. (An estimator integrates in
     /// `σ` and never needs it.)
     #[inline]
@@ -622,7 +643,7 @@ impl Parallelogram {
     /// then within a few half-widths of its range wherever the chord is, so an end on a
     /// face is placed to below `2^10 ε` of that constraint's crossing length
     /// `2w / |rate|`, plus the rounding `δ` of the coordinate at the reference (about
-    /// `ε |o − p|` times its gradient) over its rate. A chord between the two faces of
+    /// `ε (|o − p| + |s_ref|)` times its gradient) over its rate. A chord between the two faces of
     /// one constraint (the same `δ` moves both ends) therefore has its length to below
     /// `2^10 ε` relative (down to chords shorter than the ulp of their own position,
     /// where `δ` leaves `ε δ` over the half-width); any other chord — between faces of
@@ -635,12 +656,11 @@ impl Parallelogram {
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
         let (alpha, beta, h) = self.coordinates(seg.origin);
-        let along = |at0: f64, grad: DVec3| Affine {
-            at0,
-            rate: seg.dir.dot(grad),
-        };
         let at_origin = [alpha, beta];
-        let along_s = [along(alpha, self.dual_a), along(beta, self.dual_b)];
+        let along_s = [
+            Affine::starting(seg, alpha, self.dual_a),
+            Affine::starting(seg, beta, self.dual_b),
+        ];
         let inv = 1.0 / seg.dir.dot(self.normal);
         // The crossing of the plane, where `h = 0`, and the window's half-length.
         let s_cross = -h * inv;
@@ -666,13 +686,7 @@ impl Parallelogram {
         let centre = s_cross - s_ref;
         let window = (centre - half, centre + half);
         let local = seg.clip_clippable(s_ref, window, constraints, inv_ab)?;
-        Some(SlabChord {
-            chord: local.global,
-            local,
-            local_alpha: alpha,
-            local_beta: beta,
-            at_origin,
-        })
+        Some(SlabChord::new(local, [alpha, beta], at_origin))
     }
 
     /// [`slab_chord`](Self::slab_chord) for a [`Viewpoint`] that cannot serve a
@@ -685,7 +699,8 @@ impl Parallelogram {
 
     /// [`slab_chord`](Self::slab_chord) measured from the foot of the perpendicular
     /// from `p`, for a segment that crosses the plane far outside the parallelogram,
-    /// grazes it, or has a coordinate constant along it, and for a bad `r`.
+    /// grazes it, has a coordinate constant along it or a non-finite (overflowed)
+    /// offset or reciprocal rate, and for a bad `r`.
     #[cold]
     #[inline(never)]
     fn slab_chord_foot(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -695,12 +710,12 @@ impl Parallelogram {
         let (s_foot, h_foot) = seg.local_frame_clamped(self.origin);
         let height = Affine::along(seg, h_foot, self.normal);
         let (alpha, beta) = self.local_coordinates(seg, h_foot);
+        let at_origin = [alpha, beta].map(|c| c.to_global(s_foot).at0);
         // A NaN coordinate (an overflowed offset) takes the far route, which gives
         // `None` for it as the near one does.
         if !within_reference_reach([height.at0, alpha.at0, beta.at0], r) {
-            return self.slab_chord_far(seg, r, s_foot, [height, alpha, beta]);
+            return self.slab_chord_far(seg, r, s_foot, [height, alpha, beta], at_origin);
         }
-        let at_origin = [alpha, beta].map(|c| c.to_global(s_foot).at0);
         self.slab_chord_at(seg, r, s_foot, [height, alpha, beta], at_origin)
     }
 
@@ -717,13 +732,7 @@ impl Parallelogram {
     ) -> Option<SlabChord> {
         let [(h0, h1), (a0, a1), (b0, b1)] = slab_ranges(r);
         let local = seg.clip(s_ref, [(height, h0, h1), (alpha, a0, a1), (beta, b0, b1)])?;
-        Some(SlabChord {
-            chord: local.global,
-            local,
-            local_alpha: alpha,
-            local_beta: beta,
-            at_origin,
-        })
+        Some(SlabChord::new(local, [alpha, beta], at_origin))
     }
 
     /// [`slab_chord`](Self::slab_chord) from a foot where a coordinate is far outside
@@ -742,6 +751,7 @@ impl Parallelogram {
         r: f64,
         s_foot: f64,
         coords: [Affine; 3],
+        at_origin: [f64; 2],
     ) -> Option<SlabChord> {
         let mut narrowest: Option<(f64, f64)> = None;
         for (c, (lo, hi)) in coords.iter().zip(slab_ranges(r)) {
@@ -760,7 +770,6 @@ impl Parallelogram {
             }
         }
         let s_ref = narrowest.map_or(s_foot, |(_, shift)| seg.clamp(s_foot + shift));
-        let at_origin = [coords[1], coords[2]].map(|c| c.to_global(s_foot).at0);
         let d = s_ref - s_foot;
         let coords = coords.map(|c| Affine {
             at0: c.at0 + c.rate * d,
@@ -777,7 +786,7 @@ impl Parallelogram {
     /// # Numerics
     ///
     /// `(o − p) · (n̂, dual_a, dual_b)`, each rounded to about `ε |o − p|` times its
-    /// gradient, as the foot offsets of [`slab_chord`](Self::slab_chord) are. A
+    /// gradient, as [`slab_chord`](Self::slab_chord) forms them at a segment's origin. A
     /// non-finite `o` or an `r` that is not positive and finite gives a viewpoint
     /// whose queries are `slab_chord`'s.
     ///
@@ -854,22 +863,27 @@ impl Viewpoint<'_> {
         if !(self.near && same_point(seg.origin, self.origin)) {
             return f.slab_chord_elsewhere(seg, r);
         }
-        let along = |at0: f64, grad: DVec3| Affine {
-            at0,
-            rate: seg.dir.dot(grad),
-        };
-        let height = along(h, f.normal);
+        let height = Affine::starting(seg, h, f.normal);
+        let coords = [
+            Affine::starting(seg, alpha, f.dual_a),
+            Affine::starting(seg, beta, f.dual_b),
+        ];
+        let inv = 1.0 / height.rate;
+        if !(inv.abs() < f64::INFINITY) {
+            // Parallel to the plane (to f64 range): all or nothing, by the clip's careful path.
+            let all = [height, coords[0], coords[1]];
+            return f.slab_chord_at(seg, r, 0.0, all, [alpha, beta]);
+        }
         // The slab's faces first: a segment that ends before the slab (a camera ray
         // stopped by a surface in front of the plane) or starts beyond it has no
-        // chord, and a renderer meets many. These are the clip's own crossings, so the
-        // answer is the clip's; a non-finite reciprocal gives infinite or NaN crossings,
-        // which fail these tests where the clip's careful path must decide.
-        let (enter, leave) = crossings(height, -r, r, 1.0 / height.rate);
-        if enter > seg.s_max || leave < seg.s_min {
+        // chord, and a renderer meets many. The rest clips within these crossings.
+        let window = crossings(height, -r, r, inv);
+        if window.0 > seg.s_max || window.1 < seg.s_min {
             return None;
         }
-        let coords = [height, along(alpha, f.dual_a), along(beta, f.dual_b)];
-        f.slab_chord_at(seg, r, 0.0, coords, [alpha, beta])
+        let constraints = [(coords[0], 0.0, 1.0), (coords[1], 0.0, 1.0)];
+        let local = seg.clip_within(0.0, window, constraints)?;
+        Some(SlabChord::new(local, coords, [alpha, beta]))
     }
 }
 
@@ -1668,6 +1682,34 @@ mod tests {
         let err = (c.local.span.length() - want).abs() / want;
         assert!(err <= 4.0 * f64::EPSILON, "relative error {err:e}");
         assert!((c.chord.length() - want).abs() <= 1e-12 * want);
+    }
+
+    /// A segment on the slab's face and parallel to the plane (`w_c·n̂` = +0, −0, or
+    /// so small that its reciprocal overflows) lies in the slab: the viewpoint gives
+    /// `slab_chord`'s chord, not its early `None` (a review found `0 · ∞` in the face's
+    /// crossing taking that exit). Expected ends by hand on the unit square from
+    /// `(0.25, 0.5, −r)`: along `+x` until `α = 1`, at `s = 0.75`; along
+    /// `(−0.6, −0.8, −0)` until `α = 0`, at `s = 0.25/0.6`.
+    #[test]
+    fn viewpoint_on_the_slab_face_parallel_to_the_plane() {
+        let plane = Parallelogram::new(DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+        let r = 0.125;
+        let o = DVec3::new(0.25, 0.5, -r);
+        for (dir, end) in [
+            (DVec3::X, 0.75),
+            (DVec3::new(-0.6, -0.8, -0.0), 0.25 / 0.6),
+            (DVec3::new(1.0, 0.0, 1e-310), 0.75),
+        ] {
+            let seg = Segment::new(o, dir, 0.0, 4.0).unwrap();
+            let want = plane
+                .slab_chord(&seg, r)
+                .expect("the segment lies in the slab");
+            assert_eq!((want.chord.s_minus, want.chord.s_plus), (0.0, end), "{dir}");
+            assert_eq!(
+                plane.viewpoint(o, r).slab_chord(&seg).map(|c| c.chord),
+                Some(want.chord)
+            );
+        }
     }
 
     #[test]
