@@ -153,7 +153,8 @@ impl Segment {
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
         let inv = constraints.map(|(c, _, _)| 1.0 / c.rate);
-        if !(terms_sum(constraints, inv).abs() < f64::INFINITY) {
+        // −0.0 is the additive identity, so the test adds nothing for it.
+        if !clippable(-0.0, constraints, inv) {
             return self.clip_careful(s_ref, window, constraints);
         }
         self.clip_clippable(s_ref, window, constraints, inv)
@@ -165,16 +166,15 @@ impl Segment {
     fn clip_clippable<const N: usize>(
         &self,
         s_ref: f64,
-        (mut lo_c, mut hi_c): (f64, f64),
+        window: (f64, f64),
         constraints: [(Affine, f64, f64); N],
         inv: [f64; N],
     ) -> Option<LocalChord> {
+        let mut window = window;
         for ((c, lo, hi), inv) in constraints.into_iter().zip(inv) {
-            let (l, h) = crossings(c, lo, hi, inv);
-            lo_c = crate::math::max_or_second(l, lo_c);
-            hi_c = crate::math::min_or_second(h, hi_c);
+            window = narrowed(window, crossings(c, lo, hi, inv));
         }
-        self.local_chord(s_ref, lo_c, hi_c)
+        self.local_chord(s_ref, window.0, window.1)
     }
 
     /// [`clip_within`](Self::clip_within) for constraints with a non-finite reciprocal
@@ -186,7 +186,7 @@ impl Segment {
     fn clip_careful<const N: usize>(
         &self,
         s_ref: f64,
-        (mut lo_s, mut hi_s): (f64, f64),
+        mut window: (f64, f64),
         constraints: [(Affine, f64, f64); N],
     ) -> Option<LocalChord> {
         for (c, lo, hi) in constraints {
@@ -194,14 +194,12 @@ impl Segment {
             if c.at0.is_nan() {
                 return None;
             } else if inv.is_finite() {
-                let (l, h) = crossings(c, lo, hi, inv);
-                lo_s = crate::math::max_or_second(l, lo_s);
-                hi_s = crate::math::min_or_second(h, hi_s);
+                window = narrowed(window, crossings(c, lo, hi, inv));
             } else if !(lo <= c.at0 && c.at0 <= hi) {
                 return None;
             }
         }
-        self.local_chord(s_ref, lo_s, hi_s)
+        self.local_chord(s_ref, window.0, window.1)
     }
 
     /// The chord of the segment with the constraints' range `[lo_c, hi_c]` (in `σ`;
@@ -266,15 +264,18 @@ fn clippable<const N: usize>(
     constraints: [(Affine, f64, f64); N],
     inv: [f64; N],
 ) -> bool {
-    (extra + terms_sum(constraints, inv)).abs() < f64::INFINITY
+    let sum = (0..N).fold(extra, |acc, i| acc + (inv[i] + constraints[i].0.at0));
+    sum.abs() < f64::INFINITY
 }
 
-/// The sum of the constraints' offsets and reciprocal rates, the terms of [`clippable`].
+/// The intersection of the windows `[lo, hi]` and `[l, h]` (`maxsd`, `minsd`: a NaN
+/// in the second keeps the first's end).
 #[inline(always)]
-fn terms_sum<const N: usize>(constraints: [(Affine, f64, f64); N], inv: [f64; N]) -> f64 {
-    (1..N).fold(inv[0] + constraints[0].0.at0, |acc, i| {
-        acc + (inv[i] + constraints[i].0.at0)
-    })
+fn narrowed((lo, hi): (f64, f64), (l, h): (f64, f64)) -> (f64, f64) {
+    (
+        crate::math::max_or_second(l, lo),
+        crate::math::min_or_second(h, hi),
+    )
 }
 
 /// Where `lo ≤ c(σ) ≤ hi` holds, `[σ_lo, σ_hi]`, for `inv = 1 / c.rate` finite and
@@ -670,7 +671,7 @@ impl Parallelogram {
             at0: c.at(s_ref),
             rate: c.rate,
         });
-        let constraints = [(alpha, 0.0, 1.0), (beta, 0.0, 1.0)];
+        let constraints = in_parallelogram([alpha, beta]);
         let inv_ab = constraints.map(|(c, _, _)| 1.0 / c.rate);
         // With `r > 0`, a finite window means a finite `r` and height reciprocal; the
         // foot's form handles every other case (a constant coordinate among them).
@@ -877,12 +878,12 @@ impl Viewpoint<'_> {
         // The slab's faces first: a segment that ends before the slab (a camera ray
         // stopped by a surface in front of the plane) or starts beyond it has no
         // chord, and a renderer meets many. The rest clips within these crossings.
-        let window = crossings(height, -r, r, inv);
+        let [(h0, h1), ..] = slab_ranges(r);
+        let window = crossings(height, h0, h1, inv);
         if window.0 > seg.s_max || window.1 < seg.s_min {
             return None;
         }
-        let constraints = [(coords[0], 0.0, 1.0), (coords[1], 0.0, 1.0)];
-        let local = seg.clip_within(0.0, window, constraints)?;
+        let local = seg.clip_within(0.0, window, in_parallelogram(coords))?;
         Some(SlabChord::new(local, coords, [alpha, beta]))
     }
 }
@@ -913,11 +914,21 @@ fn within_plane_reach(alpha: f64, beta: f64) -> bool {
     off_plane <= 0.5 * SLAB_REREFERENCE
 }
 
+/// `α` and `β` with their range [`PLANE_RANGE`], as clip constraints.
+#[inline(always)]
+fn in_parallelogram([alpha, beta]: [Affine; 2]) -> [(Affine, f64, f64); 2] {
+    let (lo, hi) = PLANE_RANGE;
+    [(alpha, lo, hi), (beta, lo, hi)]
+}
+
+/// The range of `α` and of `β` on the parallelogram.
+const PLANE_RANGE: (f64, f64) = (0.0, 1.0);
+
 /// The slab chord's constraints on `[height, α, β]` as `(lo, hi)`: `|h| ≤ r` and
 /// `α, β ∈ [0, 1]`.
 #[inline(always)]
 fn slab_ranges(r: f64) -> [(f64, f64); 3] {
-    [(-r, r), (0.0, 1.0), (0.0, 1.0)]
+    [(-r, r), PLANE_RANGE, PLANE_RANGE]
 }
 
 /// A parallelepiped `p + α a + β b + γ d`, `α, β, γ ∈ [0, 1]`, with `1/det[a, b, d]`
