@@ -146,9 +146,13 @@ fn qb1d_eval(x: &[f64], from_view: bool) -> Option<Vec<f64>> {
     Some(vec![c.value])
 }
 
+/// The inputs of `qb1d` and `qb1d_from`, which share [`qb1d_eval`] and the oracle.
+const QB1D_INPUTS: &str =
+    "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r";
+
 static QB1D: Subject = Subject {
     name: "qb1d",
-    inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
+    inputs: QB1D_INPUTS,
     rows: ROWS,
     eval: |x| qb1d_eval(x, false),
     oracle: QB1D_ORACLE,
@@ -158,7 +162,7 @@ static QB1D: Subject = Subject {
 /// pinhole camera calls. The same integral as `qb1d` (its oracle).
 static QB1D_FROM: Subject = Subject {
     name: "qb1d_from",
-    inputs: "sigma_s sigma_a g p:3 w_a:3 t_a k_a w_b:3 t_b k_b phi o:3 w:3 s_min s_max r",
+    inputs: QB1D_INPUTS,
     rows: ROWS,
     eval: |x| qb1d_eval(x, true),
     oracle: QB1D_ORACLE,
