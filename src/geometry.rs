@@ -9,6 +9,8 @@
 
 use glam::DVec3;
 
+use crate::pair::Pair;
+
 /// Edges whose normalised cross product (the sine of the angle between them) or whose
 /// normalised determinant falls to this value or below are degenerate: the primitive
 /// has no area or volume that f64 can resolve. At the limit the normal still carries
@@ -177,6 +179,26 @@ impl Segment {
         self.local_chord(s_ref, window.0, window.1)
     }
 
+    /// [`clip_clippable`](Self::clip_clippable) for a parallelogram's `α` and `β`
+    /// (range [`PLANE_RANGE`]) as one pair: `at` their values at `s_ref`, `inv` their
+    /// reciprocal rates, which pass [`clippable_pair`].
+    #[inline(always)]
+    fn clip_plane(
+        &self,
+        s_ref: f64,
+        window: (f64, f64),
+        at: Pair,
+        inv: Pair,
+    ) -> Option<LocalChord> {
+        let (lo, hi) = PLANE_RANGE;
+        let a = (Pair::splat(lo) - at) * inv;
+        let b = (Pair::splat(hi) - at) * inv;
+        let (enter, leave) = (a.min_or_second(b).lanes(), a.max_or_second(b).lanes());
+        let window = narrowed(window, (enter[0], leave[0]));
+        let window = narrowed(window, (enter[1], leave[1]));
+        self.local_chord(s_ref, window.0, window.1)
+    }
+
     /// [`clip_within`](Self::clip_within) for constraints with a non-finite reciprocal
     /// rate or offset: a coordinate constant along the segment (to f64 range) is all or
     /// nothing, a NaN offset gives `None`, an infinite one (with a finite rate) an
@@ -264,8 +286,29 @@ fn clippable<const N: usize>(
     constraints: [(Affine, f64, f64); N],
     inv: [f64; N],
 ) -> bool {
-    let sum = (0..N).fold(extra, |acc, i| acc + (inv[i] + constraints[i].0.at0));
-    sum.abs() < f64::INFINITY
+    finite_sum(
+        extra,
+        core::array::from_fn::<_, N, _>(|i| inv[i] + constraints[i].0.at0),
+    )
+}
+
+/// [`clippable`] for `α` and `β` as one pair: offsets `at`, reciprocal rates `inv`.
+#[inline(always)]
+fn clippable_pair(extra: f64, at: Pair, inv: Pair) -> bool {
+    finite_sum(extra, (inv + at).lanes())
+}
+
+/// Whether `extra + terms[0] + terms[1] + …` is finite.
+#[inline(always)]
+fn finite_sum<const N: usize>(extra: f64, terms: [f64; N]) -> bool {
+    terms.into_iter().fold(extra, |acc, t| acc + t).abs() < f64::INFINITY
+}
+
+/// `α` and `β` as affine coordinates from the pairs of their offsets and rates.
+#[inline(always)]
+fn plane_affines(at: Pair, rate: Pair) -> [Affine; 2] {
+    let ([a0, b0], [a1, b1]) = (at.lanes(), rate.lanes());
+    [Affine { at0: a0, rate: a1 }, Affine { at0: b0, rate: b1 }]
 }
 
 /// The intersection of the windows `[lo, hi]` and `[l, h]` (`maxsd`, `minsd`: a NaN
@@ -376,19 +419,20 @@ impl Affine {
     }
 }
 
-/// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: the
-/// corner `p` as given, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
-/// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the
-/// area. The edges are not stored: `a = |a × b| (dual_b × n̂)` and
-/// `b = |a × b| (n̂ × dual_a)` are rebuilt (to a few ulp) where a shadow ray needs
-/// them. 104 bytes, so a photon plane fits in 128. Queries refer to a point of the
-/// segment near the plane, clamped into the segment's range, so a plane much larger
-/// than the segment is measured from the part of it near the segment: the hit and
-/// the slab chord of a grazing segment to the point nearest `p`, the slab chord
-/// otherwise to the segment's crossing of the plane; a slab chord with a coordinate
-/// there far outside its range is referred to the middle of its narrowest constraint's
-/// crossing instead, so a slab or an edge far thinner than its distance from that point
-/// keeps its length.
+/// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: the corner
+/// `p` as given, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
+/// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the area.
+/// The edges are not stored: `a = |a × b| (dual_b × n̂)` and `b = |a × b| (n̂ × dual_a)` are rebuilt (to
+/// a few ulp) where a shadow ray needs them. The duals are stored interleaved by axis, so
+/// that `α` and `β` are formed together, two lanes of one register on x86-64 (each lane
+/// rounded as its own dot product would be). 104 bytes, so a photon plane fits in 128.
+/// Queries refer to a point of the segment near the plane, clamped into the segment's
+/// range, so a plane much larger than the segment is measured from the part of it near the
+/// segment: the hit and the slab chord of a grazing segment to the point nearest `p`, the
+/// slab chord otherwise to the segment's crossing of the plane; a slab chord with a
+/// coordinate there far outside its range is referred to the middle of its narrowest
+/// constraint's crossing instead, so a slab or an edge far thinner than its distance from
+/// that point keeps its length.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -404,8 +448,9 @@ impl Affine {
 pub struct Parallelogram {
     origin: DVec3,
     normal: DVec3,
-    dual_a: DVec3,
-    dual_b: DVec3,
+    /// The dual vectors interleaved by axis, `[(dual_a.x, dual_b.x), (…y), (…z)]`, so
+    /// that `α` and `β` of a point are formed as one [`Pair`].
+    duals: [[f64; 2]; 3],
     area: f64,
 }
 
@@ -502,15 +547,19 @@ impl Parallelogram {
         }
         let inv_area = 1.0 / area;
         let normal = cross * inv_area;
-        let plane = Self {
+        let dual_a = edge_b.cross(normal) * inv_area;
+        let dual_b = normal.cross(edge_a) * inv_area;
+        let finite = inv_area.is_finite() && dual_a.is_finite() && dual_b.is_finite();
+        finite.then_some(Self {
             origin,
             normal,
-            dual_a: edge_b.cross(normal) * inv_area,
-            dual_b: normal.cross(edge_a) * inv_area,
+            duals: [
+                [dual_a.x, dual_b.x],
+                [dual_a.y, dual_b.y],
+                [dual_a.z, dual_b.z],
+            ],
             area,
-        };
-        let finite = inv_area.is_finite() && plane.dual_a.is_finite() && plane.dual_b.is_finite();
-        finite.then_some(plane)
+        })
     }
 
     /// The corner `p`.
@@ -524,7 +573,7 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> DVec3 {
-        self.dual_b.cross(self.normal) * self.area
+        self.duals().1.cross(self.normal) * self.area
     }
 
     /// The four corners `p, p + a, p + b, p + a + b` (edges rebuilt, to a few ulp):
@@ -540,7 +589,7 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> DVec3 {
-        self.normal.cross(self.dual_a) * self.area
+        self.normal.cross(self.duals().0) * self.area
     }
 
     /// The dual vectors `(dual_a, dual_b)`, `α = (x − p)·dual_a`, `β = (x − p)·dual_b`:
@@ -550,7 +599,28 @@ impl Parallelogram {
     #[inline]
     #[must_use]
     pub fn duals(&self) -> (DVec3, DVec3) {
-        (self.dual_a, self.dual_b)
+        let [x, y, z] = self.duals;
+        (DVec3::new(x[0], y[0], z[0]), DVec3::new(x[1], y[1], z[1]))
+    }
+
+    /// `(|dual_a|, |dual_b|)` (`|b| / |a × b|` and `|a| / |a × b|`) where both squares
+    /// are normal numbers, so that their square roots are the lengths to an ulp;
+    /// `None` where a square under- or overflows (edges below about 1e-154 beside long
+    /// ones), for the caller's scaled form.
+    #[inline(always)]
+    pub(crate) fn dual_lengths(&self) -> Option<[f64; 2]> {
+        let [x, y, z] = self.duals.each_ref().map(Pair::load);
+        let squares = x * x + y * y + z * z;
+        squares
+            .all_within(f64::MIN_POSITIVE, f64::MAX)
+            .then(|| squares.sqrt().lanes())
+    }
+
+    /// `(v·dual_a, v·dual_b)`, each summed as `DVec3::dot` sums (`x`, `y`, then `z`).
+    #[inline(always)]
+    fn plane_dots(&self, v: DVec3) -> Pair {
+        let [x, y, z] = self.duals.each_ref().map(Pair::load);
+        Pair::splat(v.x) * x + Pair::splat(v.y) * y + Pair::splat(v.z) * z
     }
 
     /// The unit normal `n̂`, along `a × b`.
@@ -579,17 +649,17 @@ impl Parallelogram {
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
         let q = x - self.origin;
-        (q.dot(self.dual_a), q.dot(self.dual_b), q.dot(self.normal))
+        let [alpha, beta] = self.plane_dots(q).lanes();
+        (alpha, beta, q.dot(self.normal))
     }
 
     /// `α` and `β` along `seg` in the local parameter about `s_ref`, from the offset
     /// `h = y(s_ref) − p`.
     #[inline(always)]
     fn local_coordinates(&self, seg: &Segment, h: DVec3) -> (Affine, Affine) {
-        (
-            Affine::along(seg, h, self.dual_a),
-            Affine::along(seg, h, self.dual_b),
-        )
+        let [a0, b0] = self.plane_dots(h).lanes();
+        let [a1, b1] = self.plane_dots(seg.dir).lanes();
+        (Affine { at0: a0, rate: a1 }, Affine { at0: b0, rate: b1 })
     }
 
     /// The crossing of `seg` with the parallelogram.
@@ -656,38 +726,38 @@ impl Parallelogram {
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
-        let (alpha, beta, h) = self.coordinates(seg.origin);
-        let at_origin = [alpha, beta];
-        let along_s = [
-            Affine::starting(seg, alpha, self.dual_a),
-            Affine::starting(seg, beta, self.dual_b),
-        ];
-        let inv = 1.0 / seg.dir.dot(self.normal);
+        let q = seg.origin - self.origin;
+        let h = q.dot(self.normal);
+        // `α` and `β` as one pair: at the origin, and their rates along the segment.
+        let (at_origin, rate) = (self.plane_dots(q), self.plane_dots(seg.dir));
+        // `−1 / (w_c·n̂)`, the sign folded into the constant.
+        let neg_inv = -1.0 / seg.dir.dot(self.normal);
         // The crossing of the plane, where `h = 0`, and the window's half-length.
-        let s_cross = -h * inv;
-        let half = r * inv.abs();
+        let s_cross = h * neg_inv;
+        let half = r * neg_inv.abs();
         let s_ref = seg.clamp(s_cross);
-        let [alpha, beta] = along_s.map(|c| Affine {
-            at0: c.at(s_ref),
-            rate: c.rate,
-        });
-        let constraints = in_parallelogram([alpha, beta]);
-        let inv_ab = constraints.map(|(c, _, _)| 1.0 / c.rate);
+        let at_ref = at_origin + rate * Pair::splat(s_ref);
+        let inv_ab = Pair::splat(1.0) / rate;
         // With `r > 0`, a finite window means a finite `r` and height reciprocal; the
         // foot's form handles every other case (a constant coordinate among them).
-        let finite = r > 0.0 && clippable(s_cross + half, constraints, inv_ab);
+        // `α` and `β` at the reference are finite where they pass the reach test below.
+        let finite = r > 0.0 && finite_sum(s_cross + half, inv_ab.lanes());
         // The crossing of a grazing segment can lie farther along it than 1024
         // |o − p|, beyond the distances to which coordinates carried back from it
         // stay local.
-        let near = inv.abs() <= SLAB_REREFERENCE && within_plane_reach(alpha.at0, beta.at0);
+        let near = neg_inv.abs() <= SLAB_REREFERENCE && within_plane_reach(at_ref);
         if !(finite && near) {
             return self.slab_chord_foot(seg, r);
         }
         // Exactly 0 unless the crossing lies beyond the segment.
         let centre = s_cross - s_ref;
         let window = (centre - half, centre + half);
-        let local = seg.clip_clippable(s_ref, window, constraints, inv_ab)?;
-        Some(SlabChord::new(local, [alpha, beta], at_origin))
+        let local = seg.clip_plane(s_ref, window, at_ref, inv_ab)?;
+        Some(SlabChord::new(
+            local,
+            plane_affines(at_ref, rate),
+            at_origin.lanes(),
+        ))
     }
 
     /// [`slab_chord`](Self::slab_chord) for a [`Viewpoint`] that cannot serve a
@@ -805,14 +875,15 @@ impl Parallelogram {
     #[must_use]
     pub fn viewpoint(&self, o: DVec3, r: f64) -> Viewpoint<'_> {
         let q = o - self.origin;
-        let coords = [q.dot(self.normal), q.dot(self.dual_a), q.dot(self.dual_b)];
+        let (height, plane) = (q.dot(self.normal), self.plane_dots(q).lanes());
         // The condition under which `slab_chord`'s foot-referenced form measures from
         // its foot.
-        let near = within_reference_reach(coords, r);
+        let near = within_reference_reach([height, plane[0], plane[1]], r);
         Viewpoint {
             frame: self,
             origin: o,
-            coords,
+            height,
+            plane,
             r,
             near: near && crate::math::is_positive_finite(r),
         }
@@ -825,7 +896,10 @@ impl Parallelogram {
 pub struct Viewpoint<'a> {
     frame: &'a Parallelogram,
     origin: DVec3,
-    coords: [f64; 3],
+    /// `h` there.
+    height: f64,
+    /// `α` and `β` there.
+    plane: [f64; 2],
     r: f64,
     /// Whether every coordinate there is within 1024 half-widths of its range (and
     /// `r` is positive and finite).
@@ -835,9 +909,10 @@ pub struct Viewpoint<'a> {
 impl Viewpoint<'_> {
     /// [`Parallelogram::slab_chord`] (with the viewpoint's `r`) for a segment that
     /// starts at the viewpoint's point, with the coordinates there precomputed: per
-    /// segment three dot products (the rates along `w_c`), three reciprocals and the
-    /// clipping, after an early `None` for a segment that ends before the slab's faces
-    /// or starts beyond them (one dot product and one reciprocal). The same chord as
+    /// segment the rates along `w_c` (the height's, and `α`'s and `β`'s as a pair),
+    /// their reciprocals (the pair's in one paired division) and the clipping, after
+    /// an early `None` for a segment that ends before the slab's faces or starts
+    /// beyond them (the height's rate and reciprocal only). The same chord as
     /// `slab_chord` to within the error terms below.
     ///
     /// # Numerics
@@ -860,20 +935,17 @@ impl Viewpoint<'_> {
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment) -> Option<SlabChord> {
-        let (f, [h, alpha, beta], r) = (self.frame, self.coords, self.r);
+        let (f, r) = (self.frame, self.r);
         if !(self.near && same_point(seg.origin, self.origin)) {
             return f.slab_chord_elsewhere(seg, r);
         }
-        let height = Affine::starting(seg, h, f.normal);
-        let coords = [
-            Affine::starting(seg, alpha, f.dual_a),
-            Affine::starting(seg, beta, f.dual_b),
-        ];
+        let height = Affine::starting(seg, self.height, f.normal);
+        let (at, rate) = (Pair::load(&self.plane), f.plane_dots(seg.dir));
         let inv = 1.0 / height.rate;
         if !(inv.abs() < f64::INFINITY) {
             // Parallel to the plane (to f64 range): all or nothing, by the clip's careful path.
-            let all = [height, coords[0], coords[1]];
-            return f.slab_chord_at(seg, r, 0.0, all, [alpha, beta]);
+            let [alpha, beta] = plane_affines(at, rate);
+            return f.slab_chord_at(seg, r, 0.0, [height, alpha, beta], self.plane);
         }
         // The slab's faces first: a segment that ends before the slab (a camera ray
         // stopped by a surface in front of the plane) or starts beyond it has no
@@ -883,8 +955,13 @@ impl Viewpoint<'_> {
         if window.0 > seg.s_max || window.1 < seg.s_min {
             return None;
         }
-        let local = seg.clip_within(0.0, window, in_parallelogram(coords))?;
-        Some(SlabChord::new(local, coords, [alpha, beta]))
+        let inv_ab = Pair::splat(1.0) / rate;
+        let local = if clippable_pair(-0.0, at, inv_ab) {
+            seg.clip_plane(0.0, window, at, inv_ab)
+        } else {
+            seg.clip_careful(0.0, window, in_parallelogram(plane_affines(at, rate)))
+        }?;
+        Some(SlabChord::new(local, plane_affines(at, rate), self.plane))
     }
 }
 
@@ -904,14 +981,15 @@ fn same_point(a: DVec3, b: DVec3) -> bool {
 /// of it once `w < ε |c|`).
 #[inline(always)]
 fn within_reference_reach([h, alpha, beta]: [f64; 3], r: f64) -> bool {
-    within_plane_reach(alpha, beta) && h.abs() <= SLAB_REREFERENCE * r
+    within_plane_reach(Pair::new(alpha, beta)) && h.abs() <= SLAB_REREFERENCE * r
 }
 
-/// The part of [`within_reference_reach`] on `α` and `β`.
+/// The part of [`within_reference_reach`] on `α` and `β`, as a pair.
 #[inline(always)]
-fn within_plane_reach(alpha: f64, beta: f64) -> bool {
-    let off_plane = crate::math::max_or_second((alpha - 0.5).abs(), (beta - 0.5).abs());
-    off_plane <= 0.5 * SLAB_REREFERENCE
+fn within_plane_reach(alpha_beta: Pair) -> bool {
+    // `|c − ½| ≤ 512` exactly: `c − ½` is exact for `c` near the bounds.
+    let reach = 0.5 * SLAB_REREFERENCE;
+    alpha_beta.all_within(0.5 - reach, 0.5 + reach)
 }
 
 /// `α` and `β` with their range [`PLANE_RANGE`], as clip constraints.

@@ -88,6 +88,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod math;
+mod pair;
 
 pub mod control_variate;
 pub mod estimator;

@@ -189,12 +189,12 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     /// multiply by.
     #[inline]
     fn inv_area_jacobian(&self) -> f64 {
-        let (dual_a, dual_b) = self.frame.duals();
-        let (la2, lb2) = (dual_a.length_squared(), dual_b.length_squared());
-        if math::is_normal_square(la2) && math::is_normal_square(lb2) {
-            (self.frame.area() * math::sqrt(lb2)) * math::sqrt(la2)
-        } else {
-            inv_area_jacobian_scaled(self.frame.area(), dual_a, dual_b)
+        match self.frame.dual_lengths() {
+            Some([la, lb]) => (self.frame.area() * lb) * la,
+            None => {
+                let (dual_a, dual_b) = self.frame.duals();
+                inv_area_jacobian_scaled(self.frame.area(), dual_a, dual_b)
+            }
         }
     }
 
