@@ -188,6 +188,12 @@ mod lanes {
 #[cfg(target_arch = "x86_64")]
 pub(crate) use sse2::Pair;
 
+/// `[a₀ / b₀, a₁ / b₁]` by one paired division (`divpd`), each correctly rounded.
+#[inline(always)]
+pub(crate) fn quotients(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    (Pair::load(&a) / Pair::load(&b)).lanes()
+}
+
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) use lanes::Pair;
 

@@ -6,6 +6,7 @@ use super::{Contribution, Edge, Medium, at_point};
 use crate::control_variate::{ChordSampling, estimate_value};
 use crate::geometry::{Affine, Parallelogram, Segment, SlabChord, Viewpoint};
 use crate::math;
+use crate::pair::quotients;
 use crate::phase::Phase;
 
 /// What a photon plane stores of its edges' optical depths: [`AnyEdges`] (short or
@@ -210,6 +211,13 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     /// [`PlaneView`].
     #[inline(always)]
     fn edge_frame(&self) -> EdgeFrame {
+        self.edge_frame_with(self.area_jacobian())
+    }
+
+    /// [`edge_frame`](Self::edge_frame) with the area Jacobian given (the caller has
+    /// divided for it).
+    #[inline(always)]
+    fn edge_frame_with(&self, area_jacobian: f64) -> EdgeFrame {
         let b = self.frame.edge_b();
         let len_b = b.length();
         EdgeFrame {
@@ -217,7 +225,7 @@ impl<D: EdgeDepths> PhotonPlane<D> {
             // One division, not three: the direction is unit to an ulp either way.
             dir_b: b * (1.0 / len_b),
             len_b,
-            area_jacobian: self.area_jacobian(),
+            area_jacobian,
         }
     }
 
@@ -313,17 +321,11 @@ pub fn qb1d<P: Phase, D: EdgeDepths>(
     visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let slab = plane.frame.slab_chord(seg, r)?;
-    let edges = plane.edge_frame();
+    // `1 / 2r` and the area Jacobian by one paired division.
+    let [inv_width, area_jacobian] = quotients([0.5, 1.0], [r, plane.inv_area_jacobian()]);
+    let edges = plane.edge_frame_with(area_jacobian);
     qb1d_on(
-        medium,
-        plane,
-        edges,
-        slab,
-        seg,
-        0.5 / r,
-        u,
-        sampling,
-        visible,
+        medium, plane, edges, slab, seg, inv_width, u, sampling, visible,
     )
 }
 
