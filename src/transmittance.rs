@@ -103,6 +103,9 @@ pub fn affine_chord_integral(c0: f64, c1: f64, s0: f64, s1: f64) -> Option<f64> 
 pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64) -> f64 {
     let delta = s1 - s0;
     let tau = c1.abs() * delta;
+    // `τ/2`, as `0.5 τ` (the halving is exact), with the rate halved before the
+    // length is known, so the midpoint's exponent does not wait for `τ` as well.
+    let half = (0.5 * c1.abs()) * delta;
     // The exponent at the endpoint with the larger integrand (for c1 ≥ 0 that is s0).
     let start = if c1 >= 0.0 { s0 } else { s1 };
     let near = c0 + c1 * start;
@@ -111,11 +114,11 @@ pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64
         // ε |near| / 2, not small for a distant chord) is recovered exactly (TwoSum) and
         // applied to first order, `e^{−err} = 1 − err` to O(ε²): the result then carries
         // only the rounding of `near` itself, as the `expm1` form does.
-        let half = 0.5 * tau;
         let x = near + half;
         let back = x - near;
         let err = (near - (x - back)) + (half - back);
-        math::exp(-x) * (1.0 - err) * delta * math::sinh_ratio_half(tau)
+        // The exponential last, so that the other factors are ready when it is.
+        (1.0 - err) * delta * math::sinh_ratio_half(tau) * math::exp(-x)
     } else {
         math::exp(-near) * delta * math::one_minus_exp_over_x(tau)
     }

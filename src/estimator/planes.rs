@@ -461,7 +461,8 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     )?;
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(edges.dir_b, seg.dir())?;
-    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral * inv_width;
+    // The integral last: the factors before it do not wait for it.
+    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * inv_width * integral;
     Contribution::finite(value, slab.chord, edges.area_jacobian, u.len() as u32)
 }
 
