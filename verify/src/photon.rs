@@ -300,7 +300,9 @@ impl<'a> InPlaneBlockers<'a> {
     }
 
     /// Whether the plane's shadow ray from `origin` (on edge `a`) for `dist` along `w_b`
-    /// is unblocked.
+    /// is unblocked. (Inlined into its one caller, the plane loop's visibility
+    /// closure: called there, it costs the render about 3 % more instructions.)
+    #[inline(always)]
     pub fn visible(&self, origin: DVec3, dist: f64) -> bool {
         let alpha = self.plane.frame().coordinates(origin).0;
         let beta = dist * self.inv_len_b;
