@@ -348,6 +348,29 @@ pub struct LocalChord {
     pub global: Chord,
 }
 
+impl LocalChord {
+    /// The same chord referred to its own start, `s_ref + span.s_minus` (span
+    /// `[0, length]`), and the shift of `σ` that moves there: for an estimator whose
+    /// exponent `σ_t s_ref` overflows at the reference although it is finite along
+    /// the chord (a huge `σ_t`, with the reference far into a long chord).
+    #[inline]
+    pub(crate) fn referred_to_start(&self) -> (Self, f64) {
+        let shift = self.span.s_minus;
+        let span = Chord {
+            s_minus: 0.0,
+            s_plus: self.span.s_plus - shift,
+        };
+        (
+            Self {
+                s_ref: self.s_ref + shift,
+                span,
+                global: self.global,
+            },
+            shift,
+        )
+    }
+}
+
 /// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
 /// the overlap of the segment with a primitive's support.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -385,6 +408,15 @@ pub struct Affine {
 }
 
 impl Affine {
+    /// The same coordinate in `σ' = σ − shift`.
+    #[inline]
+    pub(crate) fn shifted(self, shift: f64) -> Self {
+        Self {
+            at0: self.at(shift),
+            rate: self.rate,
+        }
+    }
+
     /// The same coordinate in the parameter `s = s_ref + σ` when `self` is in `σ`.
     #[inline]
     fn to_global(self, s_ref: f64) -> Self {
@@ -486,6 +518,20 @@ pub struct SlabChord {
 }
 
 impl SlabChord {
+    /// The chord referred to its own start ([`LocalChord::referred_to_start`]), `α` and `β`
+    /// with it.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn referred_to_start(&self) -> Self {
+        let (local, shift) = self.local.referred_to_start();
+        Self {
+            local,
+            local_alpha: self.local_alpha.shifted(shift),
+            local_beta: self.local_beta.shifted(shift),
+            ..*self
+        }
+    }
+
     /// The chord `local` with `α(σ)`, `β(σ)` and `α(0)`, `β(0)`.
     #[inline(always)]
     fn new(local: LocalChord, [alpha, beta]: [Affine; 2], at_origin: [f64; 2]) -> Self {
@@ -1042,6 +1088,21 @@ pub struct BoxChord {
     pub local: LocalChord,
     /// `α(σ)`, `β(σ)`, `γ(σ)`.
     pub local_coords: [Affine; 3],
+}
+
+impl BoxChord {
+    /// The chord referred to its own start ([`LocalChord::referred_to_start`]), the
+    /// coordinates with it.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn referred_to_start(&self) -> Self {
+        let (local, shift) = self.local.referred_to_start();
+        Self {
+            local,
+            local_coords: self.local_coords.map(|c| c.shifted(shift)),
+            ..*self
+        }
+    }
 }
 
 impl Parallelepiped {

@@ -220,14 +220,6 @@ pub fn exp(x: f64) -> f64 {
     f64::from_bits(e.to_bits().wrapping_add(exponent_step << 52))
 }
 
-/// `-expm1(-x) / x`, the relative chord integral `(1 - e^{-x}) / x`, for `x ≥ 0`;
-/// exactly 1 at `x = 0`. Accurate to a few ulp for every `x ≥ 0`: `expm1` carries the
-/// small-`x` cancellation and the division is exact in relative terms.
-#[inline]
-pub fn one_minus_exp_over_x(x: f64) -> f64 {
-    if x == 0.0 { 1.0 } else { -expm1(-x) / x }
-}
-
 /// `0 < x < ∞` (false for NaN), as one integer comparison of the bits: the positive
 /// finite non-zero doubles are exactly the bit patterns `1 ..= f64::MAX.to_bits()`.
 /// (LLVM turns `x > 0.0 && x < INFINITY` into a class test of about 18 instructions.)

@@ -70,7 +70,8 @@ pub fn chord_integral(sigma_t: f64, s0: f64, s1: f64) -> Option<f64> {
 /// polynomial accurate to about an ulp and the sum in the exponent compensated (its
 /// rounding applied as a factor): one `exp` in all. Above, from the endpoint
 /// where the integrand is largest, as
-/// `e^{-(c0 + c1 s_near)} · Δ · (1 - e^{-τ}) / τ` with `expm1`. In both forms no
+/// `e^{-(c0 + c1 s_near)} · (1 - e^{-τ}) / |c1|` with `expm1` (the same as
+/// `Δ (1 − e^{−τ}) / τ`, without the overflow of `τ` for a huge rate). In both forms no
 /// intermediate overflows when the result does not (the midpoint's integrand is below
 /// the largest one), and the small-`τ` limit is exact (`c1 = 0` gives `Δ e^{-c0}`).
 /// `None` unless all inputs are finite, `s0 ≤ s1` and the result is finite. `c1` may
@@ -120,7 +121,9 @@ pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64
         // The exponential last, so that the other factors are ready when it is.
         (1.0 - err) * delta * math::sinh_ratio_half(tau) * math::exp(-x)
     } else {
-        math::exp(-near) * delta * math::one_minus_exp_over_x(tau)
+        // `Δ (1 − e^{−τ}) / τ` as `(1 − e^{−τ}) / |c1|`: no overflow of `τ` (which
+        // would give 0 for a finite `1 / |c1|`) and one rounding fewer.
+        math::exp(-near) * (-math::expm1(-tau) / c1.abs())
     }
 }
 
@@ -211,6 +214,20 @@ fn is_coefficient(x: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn affine_chord_integral_of_a_huge_rate() {
+        // Closed form: `(1 − e^{−c1 Δ}) / c1` with `e^{−c1 Δ} = 0` in f64, so exactly
+        // `1 / c1` to the division's rounding, although `τ = c1 Δ` overflows (it gave 0
+        // while the integral was formed as `Δ (1 − e^{−τ}) / τ`); from the far end of a
+        // falling exponent by symmetry, `e^{c1 s1} / c1` for `c1 < 0`.
+        assert_eq!(affine_chord_integral(0.0, 1e300, 0.0, 1e10), Some(1e-300));
+        assert_eq!(
+            affine_chord_integral(0.0, 2e305, 0.0, 3e42),
+            Some(1.0 / 2e305)
+        );
+        assert_eq!(affine_chord_integral(0.0, -1e300, -1e10, 0.0), Some(1e-300));
+    }
 
     #[test]
     fn chord_integral_is_additive() {
