@@ -348,29 +348,6 @@ pub struct LocalChord {
     pub global: Chord,
 }
 
-impl LocalChord {
-    /// The same chord referred to its own start, `s_ref + span.s_minus` (span
-    /// `[0, length]`), and the shift of `σ` that moves there: for an estimator whose
-    /// exponent `σ_t s_ref` overflows at the reference although it is finite along
-    /// the chord (a huge `σ_t`, with the reference far into a long chord).
-    #[inline]
-    pub(crate) fn referred_to_start(&self) -> (Self, f64) {
-        let shift = self.span.s_minus;
-        let span = Chord {
-            s_minus: 0.0,
-            s_plus: self.span.s_plus - shift,
-        };
-        (
-            Self {
-                s_ref: self.s_ref + shift,
-                span,
-                global: self.global,
-            },
-            shift,
-        )
-    }
-}
-
 /// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
 /// the overlap of the segment with a primitive's support.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -408,15 +385,6 @@ pub struct Affine {
 }
 
 impl Affine {
-    /// The same coordinate in `σ' = σ − shift`.
-    #[inline]
-    pub(crate) fn shifted(self, shift: f64) -> Self {
-        Self {
-            at0: self.at(shift),
-            rate: self.rate,
-        }
-    }
-
     /// The same coordinate in the parameter `s = s_ref + σ` when `self` is in `σ`.
     #[inline]
     fn to_global(self, s_ref: f64) -> Self {
@@ -454,10 +422,10 @@ impl Affine {
 /// A parallelogram `p + α a + β b`, `α, β ∈ [0, 1]`, with its frame precomputed: the corner
 /// `p` as given, the unit normal `n̂ = (a × b)/|a × b|`, the dual vectors
 /// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the area.
-/// The edges are not stored: `a = |a × b| (dual_b × n̂)` and `b = |a × b| (n̂ × dual_a)` are rebuilt (to
-/// a few ulp) where a shadow ray needs them. The duals are stored interleaved by axis, so
-/// that `α` and `β` are formed together, two lanes of one register on x86-64 (each lane
-/// rounded as its own dot product would be). 104 bytes, so a photon plane fits in 128.
+/// The edges are not stored: `a = |a × b| (dual_b × n̂)` and `b = |a × b| (n̂ × dual_a)`
+/// are rebuilt (to a few ulp) where a shadow ray needs them. The duals are stored
+/// interleaved by axis, so that `α` and `β` are formed together, two lanes of one
+/// register on x86-64 (each lane rounded as its own dot product would be). 104 bytes, so a photon plane fits in 128.
 /// Queries refer to a point of the segment near the plane, clamped into the segment's
 /// range, so a plane much larger than the segment is measured from the part of it near the
 /// segment: the hit and the slab chord of a grazing segment to the point nearest `p`, the
@@ -518,20 +486,6 @@ pub struct SlabChord {
 }
 
 impl SlabChord {
-    /// The chord referred to its own start ([`LocalChord::referred_to_start`]), `α` and `β`
-    /// with it.
-    #[cold]
-    #[inline(never)]
-    pub(crate) fn referred_to_start(&self) -> Self {
-        let (local, shift) = self.local.referred_to_start();
-        Self {
-            local,
-            local_alpha: self.local_alpha.shifted(shift),
-            local_beta: self.local_beta.shifted(shift),
-            ..*self
-        }
-    }
-
     /// The chord `local` with `α(σ)`, `β(σ)` and `α(0)`, `β(0)`.
     #[inline(always)]
     fn new(local: LocalChord, [alpha, beta]: [Affine; 2], at_origin: [f64; 2]) -> Self {
@@ -1088,21 +1042,6 @@ pub struct BoxChord {
     pub local: LocalChord,
     /// `α(σ)`, `β(σ)`, `γ(σ)`.
     pub local_coords: [Affine; 3],
-}
-
-impl BoxChord {
-    /// The chord referred to its own start ([`LocalChord::referred_to_start`]), the
-    /// coordinates with it.
-    #[cold]
-    #[inline(never)]
-    pub(crate) fn referred_to_start(&self) -> Self {
-        let (local, shift) = self.local.referred_to_start();
-        Self {
-            local,
-            local_coords: self.local_coords.map(|c| c.shifted(shift)),
-            ..*self
-        }
-    }
 }
 
 impl Parallelepiped {

@@ -1,6 +1,7 @@
 //! Two `f64` lanes computed together: the plane coordinates `α` and `β` of the slab
-//! chord, which see the same operations at every step. On x86-64 a pair is one SSE2
-//! register (part of the baseline), so each step is one instruction for both lanes
+//! chord, which see the same operations at every step, and pairs of independent
+//! quotients and square roots. On x86-64 with SSE2 (the baseline of every target but
+//! the soft-float ones) a pair is one SSE2 register, so each step is one instruction for both lanes
 //! instead of two, with no shuffles to gather them (LLVM's own pairing of the scalar
 //! code moves lanes between registers at nearly every step). Elsewhere it is a plain
 //! array, lane by lane.
@@ -9,7 +10,7 @@
 //! bit what the scalar code gives; `min_or_second` and `max_or_second` keep their
 //! scalar meaning (`minpd` and `maxpd` return the second operand when either is NaN).
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod sse2 {
     use core::arch::x86_64::{
         __m128d, _mm_add_pd, _mm_cmpnle_pd, _mm_cvtsd_f64, _mm_div_pd, _mm_loadu_pd, _mm_max_pd,
@@ -107,7 +108,7 @@ mod sse2 {
 }
 
 // Built for the tests on x86-64 too, so that they check it there.
-#[cfg(any(test, not(target_arch = "x86_64")))]
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "sse2"))))]
 mod lanes {
     /// Two lanes as an array.
     #[derive(Clone, Copy, Debug)]
@@ -185,17 +186,17 @@ mod lanes {
     lane_op!(Div, div, /);
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 pub(crate) use sse2::Pair;
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+pub(crate) use lanes::Pair;
 
 /// `[a₀ / b₀, a₁ / b₁]` by one paired division (`divpd`), each correctly rounded.
 #[inline(always)]
 pub(crate) fn quotients(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     (Pair::load(&a) / Pair::load(&b)).lanes()
 }
-
-#[cfg(not(target_arch = "x86_64"))]
-pub(crate) use lanes::Pair;
 
 #[cfg(test)]
 mod tests {
@@ -252,7 +253,7 @@ mod tests {
         };
     }
 
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     pair_tests!(sse2, super::super::sse2::Pair);
     pair_tests!(lanes, super::super::lanes::Pair);
 }

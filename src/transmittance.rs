@@ -104,8 +104,9 @@ pub fn affine_chord_integral(c0: f64, c1: f64, s0: f64, s1: f64) -> Option<f64> 
 pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64) -> f64 {
     let delta = s1 - s0;
     let tau = c1.abs() * delta;
-    // `τ/2`, as `0.5 τ` (the halving is exact), with the rate halved before the
-    // length is known, so the midpoint's exponent does not wait for `τ` as well.
+    // `τ/2`, as `0.5 τ` (the halving is exact but for a subnormal rate, where `exp` is
+    // 1 anyway), with the rate halved before the length is known, so the midpoint's
+    // exponent does not wait for `τ` as well.
     let half = (0.5 * c1.abs()) * delta;
     // The exponent at the endpoint with the larger integrand (for c1 ≥ 0 that is s0).
     let start = if c1 >= 0.0 { s0 } else { s1 };
@@ -118,8 +119,9 @@ pub(crate) fn affine_chord_integral_unchecked(c0: f64, c1: f64, s0: f64, s1: f64
         let x = near + half;
         let back = x - near;
         let err = (near - (x - back)) + (half - back);
-        // The exponential last, so that the other factors are ready when it is.
-        (1.0 - err) * delta * math::sinh_ratio_half(tau) * math::exp(-x)
+        // Two products after the exponential (so the other factors are ready when it
+        // is), `Δ e^{−x}` first: it is below the result, so nothing overflows before.
+        (delta * math::exp(-x)) * ((1.0 - err) * math::sinh_ratio_half(tau))
     } else {
         // `Δ (1 − e^{−τ}) / τ` as `(1 − e^{−τ}) / |c1|`: no overflow of `τ` (which
         // would give 0 for a finite `1 / |c1|`) and one rounding fewer.
@@ -214,6 +216,20 @@ fn is_coefficient(x: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chord_integral_over_the_whole_range_does_not_overflow_before_its_value() {
+        // A review's repro: the chord `[0, f64::MAX]` at the subnormal `σ = 3.48e-310`
+        // (τ = 0.0625).
+        // Closed form `(1 − e^{−τ}) / σ` (`expm1` of the std library, a different
+        // implementation), 1.74e308, in range; a product `Δ · …` taken before `e^{−x}`
+        // overflowed on the way.
+        let sigma = f64::from_bits(0x0000_4000_0000_0000);
+        let tau = sigma * f64::MAX;
+        let want = -(-tau).exp_m1() / sigma;
+        let got = chord_integral(sigma, 0.0, f64::MAX).expect("a finite value");
+        assert!((got / want - 1.0).abs() < 1e-14, "{got:e} against {want:e}");
+    }
 
     #[test]
     fn affine_chord_integral_of_a_huge_rate() {

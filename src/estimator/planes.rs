@@ -442,13 +442,7 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     // Integrate in the local parameter σ = s − s_ref: the chord's length keeps full
-    // relative accuracy however far the camera is. Where `σ_t s_ref` overflows (a huge
-    // σ_t, the reference far into a long chord), from the chord's start instead.
-    let slab = if medium.sigma_t() * slab.local.s_ref < f64::INFINITY {
-        slab
-    } else {
-        slab.referred_to_start()
-    };
+    // relative accuracy however far the camera is.
     let (alpha, beta, local) = (slab.local_alpha, slab.local_beta, slab.local);
     let origin = plane.frame.origin();
     let exponent = Affine {
@@ -467,8 +461,7 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     )?;
     let sigma_s = medium.sigma_s();
     let phase = medium.camera_phase(edges.dir_b, seg.dir())?;
-    // The integral last: the factors before it do not wait for it.
-    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * inv_width * integral;
+    let value = sigma_s * sigma_s * phase * plane.weight_per_jacobian * integral * inv_width;
     Contribution::finite(value, slab.chord, edges.area_jacobian, u.len() as u32)
 }
 

@@ -144,16 +144,9 @@ pub fn pb3d<P: Phase>(
     r: f64,
 ) -> Option<Contribution> {
     let chord = ball_chord_local(seg, photon.position, r)?;
-    // Where `σ_t s_ref` overflows (a huge σ_t, the reference far into a long chord),
-    // from the chord's start instead.
-    let sigma_t = medium.sigma_t();
-    let chord = if sigma_t * chord.s_ref < f64::INFINITY {
-        chord
-    } else {
-        chord.referred_to_start().0
-    };
     let k = Kernel::Box.k3(0.0, r)?;
     // In the local parameter σ = s − s_ref, so the chord's length keeps full accuracy.
+    let sigma_t = medium.sigma_t();
     let (lo, hi) = (chord.span.s_minus, chord.span.s_plus);
     let integral = affine_chord_integral(sigma_t * chord.s_ref, sigma_t, lo, hi)?;
     let value = k * integral * photon.scattered(medium, seg.dir())?;

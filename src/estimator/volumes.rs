@@ -176,13 +176,6 @@ pub fn vb<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let bc = volume.frame.chord(seg)?;
-    // Where `σ_t s_ref` overflows (a huge σ_t, the reference far into a long chord),
-    // from the chord's start instead.
-    let bc = if medium.sigma_t() * bc.local.s_ref < f64::INFINITY {
-        bc
-    } else {
-        bc.referred_to_start()
-    };
     // Integrate in the local parameter σ = s − s_ref, s_ref at a face plane's crossing
     // (Parallelepiped::chord). There the coordinates are accurate and O(1), so for a
     // nearly flat box, whose coordinates change by O(1) over a chord of length
