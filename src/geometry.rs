@@ -348,6 +348,31 @@ pub struct LocalChord {
     pub global: Chord,
 }
 
+impl LocalChord {
+    /// The chord referred to its own start `s_ref + span.s_minus` (span `[0, length]`),
+    /// and the values there of up to three coordinates affine in `σ`: for an
+    /// estimator whose exponent `σ_t s_ref` overflows at the reference although it is
+    /// finite along the chord (a huge `σ_t`, the reference far into a long chord).
+    /// Out of line, with scalar arguments, so that a caller's values stay in
+    /// registers on its hot path (an aggregate argument makes LLVM store it there).
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn at_start(
+        s_ref: f64,
+        span: Chord,
+        a: Affine,
+        b: Affine,
+        c: Affine,
+    ) -> (f64, Chord, [f64; 3]) {
+        let lo = span.s_minus;
+        let span = Chord {
+            s_minus: 0.0,
+            s_plus: span.s_plus - lo,
+        };
+        (s_ref + lo, span, [a.at(lo), b.at(lo), c.at(lo)])
+    }
+}
+
 /// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
 /// the overlap of the segment with a primitive's support.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1378,3 +1378,70 @@ fn plane_edges_below_the_square_root_of_the_smallest_normal() {
         plane.weight()
     );
 }
+
+/// Fuzz (`qb1d`, session 8; `fuzz/regressions/qb1d/huge-extinction-reference-far-into-chord`):
+/// a crate bug. With `σ_t = 2e301` and the slab chord referred to the plane's crossing
+/// `s_ref = 1.86e42`, the exponent `σ_t s_ref` at the reference overflowed to ∞ while the
+/// chord starts at `s = 0`, where it is 0: `∞ + σ_t σ` gave NaN, and `qb1d` returned
+/// `None` for a finite value. Fixed by referring such a chord to its own start; and
+/// `∫ e^{−σ_t s} ds = (1 − e^{−τ}) / σ_t` is now formed without `τ = σ_t Δ` (which
+/// overflows here and gave 0).
+///
+/// Route: every sample visible, so the control variate is its analytic term
+/// `σ_s² / 4π · Φ / (2r |w_a × w_b|) · (1 − e^{−σ_t L}) / σ_t`, with `e^{−σ_t L} = 0` in
+/// f64 (`σ_t L` ≈ 6e343) and the sine from glam's cross product; the naive estimate
+/// with samples at `u = 0.506` (where `e^{−σ_t s} = 0`) and `u = 0` (where it is 1) is
+/// `(L / 2)(0 + 1)` times the same factor, `L` the slab chord's length. The only
+/// roundings are a few products: 1e-13 relative.
+#[test]
+fn qb1d_huge_extinction_with_the_reference_far_into_the_chord() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let (sigma_s, sigma_a) = (0.4960784912109375, 2.0421693454608858e301);
+    let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    let len = 2.7547559014084573e42;
+    let (wa, wb) = (
+        DVec3::X,
+        DVec3::new(1.43324e-319, -0.895827974595362, 0.44440099002181727),
+    );
+    let weight = 3.143001134408302e38;
+    let plane = PhotonPlane::new(
+        DVec3::new(len, 6.4139158963422694e32, -1.0),
+        Edge::short(wa, len),
+        Edge::short(wb, len),
+        weight,
+    )
+    .expect("a plane of sine 1");
+    let o = DVec3::new(
+        4.110738424350587e42,
+        -2.467749743574585e42,
+        1.2241975697968386e42,
+    );
+    let w = DVec3::new(0.4472135954999579, 0.8012528989364737, -0.3974843291827957);
+    let seg = Segment::new(o, w, 0.0, 2.0421690979766875e301).unwrap();
+    let r = 2.7525440660234712e42;
+    let u = [0.5058746337890625, 0.0];
+    let vis = |_: DVec3, _: DVec3, _: f64| true;
+    let slab = plane
+        .frame()
+        .slab_chord(&seg, r)
+        .expect("the segment starts in the slab");
+    assert_eq!(slab.chord.s_minus, 0.0);
+    let factor = sigma_s * sigma_s / (4.0 * core::f64::consts::PI) * weight
+        / (2.0 * r * wa.cross(wb).length());
+    let sigma_t = sigma_s + sigma_a;
+    let cases = [
+        (ChordSampling::ControlVariate, factor / sigma_t),
+        (ChordSampling::Naive, factor * slab.chord.length() / 2.0),
+    ];
+    for (sampling, want) in cases {
+        let got = qb1d(&medium, &plane, &seg, r, &u, sampling, vis)
+            .unwrap_or_else(|| panic!("{sampling:?}: refused a value of {want:e}"));
+        assert!(
+            (got.value / want - 1.0).abs() < 1e-13,
+            "{sampling:?}: {} against {want:e}",
+            got.value
+        );
+    }
+}
