@@ -233,16 +233,16 @@ pub fn is_positive_finite(x: f64) -> bool {
 /// instructions, under SSE2).
 #[inline(always)]
 pub fn max_or_second(a: f64, b: f64) -> f64 {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     {
         use core::arch::x86_64::{_mm_cvtsd_f64, _mm_max_sd, _mm_set_sd};
-        // SAFETY: SSE2 is part of the x86-64 baseline; no memory is touched.
+        // SAFETY: built only where the target enables SSE2; no memory is touched.
         #[allow(unused_unsafe)]
         unsafe {
             _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(a), _mm_set_sd(b)))
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
     {
         if a > b { a } else { b }
     }
@@ -251,16 +251,16 @@ pub fn max_or_second(a: f64, b: f64) -> f64 {
 /// `if a < b { a } else { b }`: `b` when either is NaN. One `minsd` on x86-64.
 #[inline(always)]
 pub fn min_or_second(a: f64, b: f64) -> f64 {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     {
         use core::arch::x86_64::{_mm_cvtsd_f64, _mm_min_sd, _mm_set_sd};
-        // SAFETY: SSE2 is part of the x86-64 baseline; no memory is touched.
+        // SAFETY: built only where the target enables SSE2; no memory is touched.
         #[allow(unused_unsafe)]
         unsafe {
             _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(a), _mm_set_sd(b)))
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
     {
         if a < b { a } else { b }
     }

@@ -22,8 +22,8 @@ mod sse2 {
     #[derive(Clone, Copy, Debug)]
     pub(crate) struct Pair(__m128d);
 
-    // SAFETY (every block below): SSE2 is part of the x86-64 baseline, and the one
-    // load reads exactly the two elements of the array it is given.
+    // SAFETY (every block below): this module is built only where the target enables
+    // SSE2, and the one load reads exactly the two elements of the array it is given.
     #[allow(unused_unsafe)]
     impl Pair {
         /// `(a, b)`.
@@ -92,7 +92,7 @@ mod sse2 {
                 type Output = Self;
                 #[inline(always)]
                 fn $method(self, rhs: Self) -> Self {
-                    // SAFETY: SSE2 is part of the x86-64 baseline.
+                    // SAFETY: built only where the target enables SSE2.
                     #[allow(unused_unsafe)]
                     unsafe {
                         Self($intrinsic(self.0, rhs.0))
