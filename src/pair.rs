@@ -1,14 +1,28 @@
 //! Two `f64` lanes computed together: the plane coordinates `α` and `β` of the slab
 //! chord, which see the same operations at every step, and pairs of independent
 //! quotients and square roots. On x86-64 with SSE2 (the baseline of every target but
-//! the soft-float ones) a pair is one SSE2 register, so each step is one instruction for both lanes
-//! instead of two, with no shuffles to gather them (LLVM's own pairing of the scalar
-//! code moves lanes between registers at nearly every step). Elsewhere it is a plain
-//! array, lane by lane.
+//! the soft-float ones) a pair is one SSE2 register, so each step is one instruction
+//! for both lanes instead of two, with no shuffles to gather them (LLVM's own pairing
+//! of the scalar code moves lanes between registers at nearly every step). Elsewhere
+//! it is a plain array, lane by lane.
 //!
 //! Every operation is the IEEE operation on each lane, so a lane's result is bit for
 //! bit what the scalar code gives; `min_or_second` and `max_or_second` keep their
 //! scalar meaning (`minpd` and `maxpd` return the second operand when either is NaN).
+
+/// `+ − × ÷` for `Pair`, each `|a, b| body` on the two operands.
+macro_rules! lane_ops {
+    ($($trait:ident $method:ident |$a:ident, $b:ident| $body:expr;)*) => {$(
+        impl core::ops::$trait for Pair {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, $b: Self) -> Self {
+                let $a = self;
+                $body
+            }
+        }
+    )*};
+}
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod sse2 {
@@ -86,25 +100,13 @@ mod sse2 {
         }
     }
 
-    macro_rules! lane_op {
-        ($trait:ident, $method:ident, $intrinsic:ident) => {
-            impl core::ops::$trait for Pair {
-                type Output = Self;
-                #[inline(always)]
-                fn $method(self, rhs: Self) -> Self {
-                    // SAFETY: built only where the target enables SSE2.
-                    #[allow(unused_unsafe)]
-                    unsafe {
-                        Self($intrinsic(self.0, rhs.0))
-                    }
-                }
-            }
-        };
+    // SAFETY (each body): built only where the target enables SSE2.
+    lane_ops! {
+        Add add |a, b| unsafe { Self(_mm_add_pd(a.0, b.0)) };
+        Sub sub |a, b| unsafe { Self(_mm_sub_pd(a.0, b.0)) };
+        Mul mul |a, b| unsafe { Self(_mm_mul_pd(a.0, b.0)) };
+        Div div |a, b| unsafe { Self(_mm_div_pd(a.0, b.0)) };
     }
-    lane_op!(Add, add, _mm_add_pd);
-    lane_op!(Sub, sub, _mm_sub_pd);
-    lane_op!(Mul, mul, _mm_mul_pd);
-    lane_op!(Div, div, _mm_div_pd);
 }
 
 // Built for the tests on x86-64 too, so that they check it there.
@@ -139,20 +141,24 @@ mod lanes {
             self.0
         }
 
-        /// `if a < b { a } else { b }` in each lane.
+        /// [`math::min_or_second`](crate::math::min_or_second) in each lane.
         #[inline(always)]
         pub(crate) fn min_or_second(self, other: Self) -> Self {
-            let [a, b] = self.0;
-            let [c, d] = other.0;
-            Self([if a < c { a } else { c }, if b < d { b } else { d }])
+            let ([a, b], [c, d]) = (self.0, other.0);
+            Self([
+                crate::math::min_or_second(a, c),
+                crate::math::min_or_second(b, d),
+            ])
         }
 
-        /// `if a > b { a } else { b }` in each lane.
+        /// [`math::max_or_second`](crate::math::max_or_second) in each lane.
         #[inline(always)]
         pub(crate) fn max_or_second(self, other: Self) -> Self {
-            let [a, b] = self.0;
-            let [c, d] = other.0;
-            Self([if a > c { a } else { c }, if b > d { b } else { d }])
+            let ([a, b], [c, d]) = (self.0, other.0);
+            Self([
+                crate::math::max_or_second(a, c),
+                crate::math::max_or_second(b, d),
+            ])
         }
 
         /// `√x` in each lane.
@@ -168,22 +174,12 @@ mod lanes {
         }
     }
 
-    macro_rules! lane_op {
-        ($trait:ident, $method:ident, $op:tt) => {
-            impl core::ops::$trait for Pair {
-                type Output = Self;
-                #[inline(always)]
-                fn $method(self, rhs: Self) -> Self {
-                    let ([a, b], [c, d]) = (self.0, rhs.0);
-                    Self([a $op c, b $op d])
-                }
-            }
-        };
+    lane_ops! {
+        Add add |a, b| Self([a.0[0] + b.0[0], a.0[1] + b.0[1]]);
+        Sub sub |a, b| Self([a.0[0] - b.0[0], a.0[1] - b.0[1]]);
+        Mul mul |a, b| Self([a.0[0] * b.0[0], a.0[1] * b.0[1]]);
+        Div div |a, b| Self([a.0[0] / b.0[0], a.0[1] / b.0[1]]);
     }
-    lane_op!(Add, add, +);
-    lane_op!(Sub, sub, -);
-    lane_op!(Mul, mul, *);
-    lane_op!(Div, div, /);
 }
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
