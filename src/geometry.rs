@@ -294,8 +294,9 @@ fn clippable<const N: usize>(
 
 /// [`clippable`] for `α` and `β` as one pair: offsets `at`, reciprocal rates `inv`.
 #[inline(always)]
-fn clippable_pair(extra: f64, at: Pair, inv: Pair) -> bool {
-    finite_sum(extra, (inv + at).lanes())
+fn clippable_pair(at: Pair, inv: Pair) -> bool {
+    // −0.0 is the additive identity, so the test adds nothing for it.
+    finite_sum(-0.0, (inv + at).lanes())
 }
 
 /// Whether `extra + terms[0] + terms[1] + …` is finite.
@@ -349,27 +350,22 @@ pub struct LocalChord {
 }
 
 impl LocalChord {
-    /// The chord referred to its own start `s_ref + span.s_minus` (span `[0, length]`),
-    /// and the values there of up to three coordinates affine in `σ`: for an
-    /// estimator whose exponent `σ_t s_ref` overflows at the reference although it is
-    /// finite along the chord (a huge `σ_t`, the reference far into a long chord).
-    /// Out of line, with scalar arguments, so that a caller's values stay in
-    /// registers on its hot path (an aggregate argument makes LLVM store it there).
+    /// The reference `s_ref` and span referred to the chord's own start,
+    /// `s_ref + span.s_minus` and `[0, length]`; a coordinate `c(σ)` of the old
+    /// reference becomes `c.at(span.s_minus)` there. For an estimator whose exponent
+    /// `σ_t s_ref` overflows at the reference although it is finite along the chord
+    /// (a huge `σ_t`, the reference far into a long chord). Out of line, with scalar
+    /// arguments, so that a caller's values stay in registers on its hot path (the
+    /// chord passed whole makes LLVM store it there).
     #[cold]
     #[inline(never)]
-    pub(crate) fn at_start(
-        s_ref: f64,
-        span: Chord,
-        a: Affine,
-        b: Affine,
-        c: Affine,
-    ) -> (f64, Chord, [f64; 3]) {
+    pub(crate) fn at_start(s_ref: f64, span: Chord) -> (f64, Chord) {
         let lo = span.s_minus;
         let span = Chord {
             s_minus: 0.0,
             s_plus: span.s_plus - lo,
         };
-        (s_ref + lo, span, [a.at(lo), b.at(lo), c.at(lo)])
+        (s_ref + lo, span)
     }
 }
 
@@ -426,6 +422,15 @@ impl Affine {
         self.at0 + self.rate * s
     }
 
+    /// The same coordinate in the parameter `s − d`: `at0` moved to `c(d)`.
+    #[inline]
+    pub(crate) fn shifted(self, d: f64) -> Self {
+        Self {
+            at0: self.at(d),
+            rate: self.rate,
+        }
+    }
+
     /// The coordinate whose gradient in space is `grad`, along `seg`, from the offset
     /// `y(s₀) − origin` at the parameter `s₀` where the coordinate is wanted as `at0`.
     #[inline]
@@ -449,15 +454,15 @@ impl Affine {
 /// `(b × n̂)/|a × b|` and `(n̂ × a)/|a × b|` that read `α`, `β` off a point, and the area.
 /// The edges are not stored: `a = |a × b| (dual_b × n̂)` and `b = |a × b| (n̂ × dual_a)`
 /// are rebuilt (to a few ulp) where a shadow ray needs them. The duals are stored
-/// interleaved by axis, so that `α` and `β` are formed together, two lanes of one
-/// register on x86-64 (each lane rounded as its own dot product would be). 104 bytes, so a photon plane fits in 128.
-/// Queries refer to a point of the segment near the plane, clamped into the segment's
-/// range, so a plane much larger than the segment is measured from the part of it near the
-/// segment: the hit and the slab chord of a grazing segment to the point nearest `p`, the
-/// slab chord otherwise to the segment's crossing of the plane; a slab chord with a
-/// coordinate there far outside its range is referred to the middle of its narrowest
-/// constraint's crossing instead, so a slab or an edge far thinner than its distance from
-/// that point keeps its length.
+/// interleaved by axis, so that `α` and `β` are formed together, two lanes of one register
+/// on x86-64 (each lane rounded as its own dot product would be). 104 bytes, so a photon
+/// plane fits in 128. Queries refer to a point of the segment near the plane, clamped into
+/// the segment's range, so a plane much larger than the segment is measured from the part
+/// of it near the segment: the hit and the slab chord of a grazing segment to the point
+/// nearest `p`, the slab chord otherwise to the segment's crossing of the plane; a slab
+/// chord with a coordinate there far outside its range is referred to the middle of its
+/// narrowest constraint's crossing instead, so a slab or an edge far thinner than its
+/// distance from that point keeps its length.
 ///
 /// Build it once per photon plane; each query is then a handful of dot products.
 ///
@@ -723,31 +728,30 @@ impl Parallelogram {
     ///
     /// # Numerics
     ///
-    /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a
-    /// face gives all of its range or nothing. The chord length of a grazing ray is
+    /// `None` for an empty chord, for `r` not positive and finite. A ray parallel to a face
+    /// gives all of its range or nothing. The chord length of a grazing ray is
     /// `2r / |w_c·n̂|` up to the edges, well conditioned down to 1e-9 rad. The chord is
-    /// measured from the point where the segment's line crosses the plane (clamped
-    /// into the segment), so the height's constraint is the window `±r / |w_c·n̂|`
-    /// about it, its length rounded once. Where `α` or `β` there lies more than 1024
-    /// half-widths (½) outside its range, or the segment grazes the plane
-    /// (`|w_c·n̂| < 1/1024`, so that the crossing may lie more than 1024 `|o − p|`
-    /// along it, or nowhere), the chord is measured from the foot of the
-    /// perpendicular from `p` instead (clamped into the segment), and where a
-    /// coordinate there lies more than 1024 half-widths outside its range (`r` for the
-    /// height), from the middle of the narrowest constraint's crossing (clamped), the
-    /// coordinates carried there from the foot along the segment. Every coordinate is
-    /// then within a few half-widths of its range wherever the chord is, so an end on a
-    /// face is placed to below `2^10 ε` of that constraint's crossing length
+    /// measured from the point where the segment's line crosses the plane (clamped into the
+    /// segment), so the height's constraint is the window `±r / |w_c·n̂|` about it, its
+    /// length rounded once. Where `α` or `β` there lies more than 1024 half-widths (½)
+    /// outside its range, or the segment grazes the plane (`|w_c·n̂| < 1/1024`, so that the
+    /// crossing may lie more than 1024 `|o − p|` along it, or nowhere), the chord is
+    /// measured from the foot of the perpendicular from `p` instead (clamped into the
+    /// segment), and where a coordinate there lies more than 1024 half-widths outside its
+    /// range (`r` for the height), from the middle of the narrowest constraint's crossing
+    /// (clamped), the coordinates carried there from the foot along the segment. Every
+    /// coordinate is then within a few half-widths of its range wherever the chord is, so
+    /// an end on a face is placed to below `2^10 ε` of that constraint's crossing length
     /// `2w / |rate|`, plus the rounding `δ` of the coordinate at the reference (about
-    /// `ε (|o − p| + |s_ref|)` times its gradient) over its rate. A chord between the two faces of
-    /// one constraint (the same `δ` moves both ends) therefore has its length to below
-    /// `2^10 ε` relative (down to chords shorter than the ulp of their own position,
-    /// where `δ` leaves `ε δ` over the half-width); any other chord — between faces of
-    /// two constraints, or cut short by the segment's end — keeps those absolute
-    /// errors at its ends, large beside its length when it is short (near a corner of
-    /// the prism, or where a steep coordinate of nearly parallel edges crosses it
-    /// slowly; checked in `tests/quadrature.rs` against each end's conditioning). A
-    /// coordinate that far out and constant along the segment gives `None` at once.
+    /// `ε (|o − p| + |s_ref|)` times its gradient) over its rate. A chord between the two
+    /// faces of one constraint (the same `δ` moves both ends) therefore has its length to
+    /// below `2^10 ε` relative (down to chords shorter than the ulp of their own position,
+    /// where `δ` leaves `ε δ` over the half-width); any other chord — between faces of two
+    /// constraints, or cut short by the segment's end — keeps those absolute errors at its
+    /// ends, large beside its length when it is short (near a corner of the prism, or where
+    /// a steep coordinate of nearly parallel edges crosses it slowly; checked in
+    /// `tests/quadrature.rs` against each end's conditioning). A coordinate that far out
+    /// and constant along the segment gives `None` at once.
     #[inline(always)]
     #[must_use]
     pub fn slab_chord(&self, seg: &Segment, r: f64) -> Option<SlabChord> {
@@ -866,11 +870,7 @@ impl Parallelogram {
             }
         }
         let s_ref = narrowest.map_or(s_foot, |(_, shift)| seg.clamp(s_foot + shift));
-        let d = s_ref - s_foot;
-        let coords = coords.map(|c| Affine {
-            at0: c.at0 + c.rate * d,
-            rate: c.rate,
-        });
+        let coords = coords.map(|c| c.shifted(s_ref - s_foot));
         self.slab_chord_at(seg, r, s_ref, coords, at_origin)
     }
 
@@ -968,7 +968,8 @@ impl Viewpoint<'_> {
         let (at, rate) = (Pair::load(&self.plane), f.plane_dots(seg.dir));
         let inv = 1.0 / height.rate;
         if !(inv.abs() < f64::INFINITY) {
-            // Parallel to the plane (to f64 range): all or nothing, by the clip's careful path.
+            // Parallel to the plane (to f64 range): all or nothing, by the clip's careful
+            // path.
             let [alpha, beta] = plane_affines(at, rate);
             return f.slab_chord_at(seg, r, 0.0, [height, alpha, beta], self.plane);
         }
@@ -981,7 +982,7 @@ impl Viewpoint<'_> {
             return None;
         }
         let inv_ab = Pair::splat(1.0) / rate;
-        let local = if clippable_pair(-0.0, at, inv_ab) {
+        let local = if clippable_pair(at, inv_ab) {
             seg.clip_plane(0.0, window, at, inv_ab)
         } else {
             seg.clip_careful(0.0, window, in_parallelogram(plane_affines(at, rate)))

@@ -446,13 +446,9 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     // σ_t, the reference far into a long chord), from the chord's start instead.
     let (mut alpha, mut beta, mut local) = (slab.local_alpha, slab.local_beta, slab.local);
     if !(medium.sigma_t() * local.s_ref < f64::INFINITY) {
-        let unused = Affine {
-            at0: 0.0,
-            rate: 0.0,
-        };
-        let (s_ref, span, [a0, b0, _]) =
-            LocalChord::at_start(local.s_ref, local.span, alpha, beta, unused);
-        (local.s_ref, local.span, alpha.at0, beta.at0) = (s_ref, span, a0, b0);
+        let lo = local.span.s_minus;
+        (alpha, beta) = (alpha.shifted(lo), beta.shifted(lo));
+        (local.s_ref, local.span) = LocalChord::at_start(local.s_ref, local.span);
     }
     let origin = plane.frame.origin();
     let exponent = Affine {

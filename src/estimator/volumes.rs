@@ -186,12 +186,9 @@ pub fn vb<P: Phase>(
     // Where `σ_t s_ref` overflows (a huge σ_t, the reference far into a long chord),
     // from the chord's start instead.
     if !(medium.sigma_t() * local.s_ref < f64::INFINITY) {
-        let [a, b, c] = coords;
-        let (s_ref, span, at_start) = LocalChord::at_start(local.s_ref, local.span, a, b, c);
-        (local.s_ref, local.span) = (s_ref, span);
-        for (c, at0) in coords.iter_mut().zip(at_start) {
-            c.at0 = at0;
-        }
+        let lo = local.span.s_minus;
+        coords = coords.map(|c| c.shifted(lo));
+        (local.s_ref, local.span) = LocalChord::at_start(local.s_ref, local.span);
     }
     let exponent = Affine {
         at0: medium.sigma_t() * local.s_ref + volume.edge_exponent(coords.map(|c| c.at0)),
