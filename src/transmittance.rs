@@ -220,10 +220,9 @@ mod tests {
     #[test]
     fn chord_integral_over_the_whole_range_does_not_overflow_before_its_value() {
         // A review's repro: the chord `[0, f64::MAX]` at the subnormal `σ = 3.48e-310`
-        // (τ = 0.0625).
-        // Closed form `(1 − e^{−τ}) / σ` (`expm1` of the std library, a different
-        // implementation), 1.74e308, in range; a product `Δ · …` taken before `e^{−x}`
-        // overflowed on the way.
+        // (τ = 0.0625). Closed form `(1 − e^{−τ}) / σ` (`expm1` of the std library, a
+        // different implementation), 1.74e308, in range; a product `Δ · …` taken
+        // before `e^{−x}` overflowed on the way.
         let sigma = f64::from_bits(0x0000_4000_0000_0000);
         let tau = sigma * f64::MAX;
         let want = -(-tau).exp_m1() / sigma;
