@@ -1391,8 +1391,10 @@ fn plane_edges_below_the_square_root_of_the_smallest_normal() {
 /// `σ_s² / 4π · Φ / (2r |w_a × w_b|) · (1 − e^{−σ_t L}) / σ_t`, with `e^{−σ_t L} = 0` in
 /// f64 (`σ_t L` ≈ 6e343) and the sine from glam's cross product; the naive estimate
 /// with samples at `u = 0.506` (where `e^{−σ_t s} = 0`) and `u = 0` (where it is 1) is
-/// `(L / 2)(0 + 1)` times the same factor, `L` the slab chord's length. The only
-/// roundings are a few products: 1e-13 relative.
+/// `(L / 2)(0 + 1)` times the same factor. `L` comes by Cramer's rule (glam's `DMat3`
+/// inverse of `[a, b, n̂]`, not the crate's dual frame): the coordinates of `y(s)` are
+/// affine in `s`, all in range at `s = 0`, and the chord ends where the first leaves
+/// its range. The only roundings are a few products: 1e-13 relative.
 #[test]
 fn qb1d_huge_extinction_with_the_reference_far_into_the_chord() {
     use photon_kernels::control_variate::ChordSampling;
@@ -1428,12 +1430,29 @@ fn qb1d_huge_extinction_with_the_reference_far_into_the_chord() {
         .slab_chord(&seg, r)
         .expect("the segment starts in the slab");
     assert_eq!(slab.chord.s_minus, 0.0);
+    let (a, b) = (wa * len, wb * len);
+    let n = a.cross(b).normalize();
+    let to_local = glam::DMat3::from_cols(a, b, n).inverse();
+    let (c0, rate) = (to_local * (o - plane.frame().origin()), to_local * w);
+    let ranges = [(0.0, 1.0), (0.0, 1.0), (-r, r)];
+    let mut chord_end = seg.s_max();
+    for ((c, k), (lo, hi)) in c0.to_array().into_iter().zip(rate.to_array()).zip(ranges) {
+        assert!(
+            lo <= c && c <= hi,
+            "y(0) lies in the slab: {c} in [{lo}, {hi}]"
+        );
+        // A rate of 0 (to rounding) never leaves its range.
+        if k != 0.0 {
+            let leaves = if k > 0.0 { (hi - c) / k } else { (lo - c) / k };
+            chord_end = chord_end.min(leaves);
+        }
+    }
     let factor = sigma_s * sigma_s / (4.0 * core::f64::consts::PI) * weight
         / (2.0 * r * wa.cross(wb).length());
     let sigma_t = sigma_s + sigma_a;
     let cases = [
         (ChordSampling::ControlVariate, factor / sigma_t),
-        (ChordSampling::Naive, factor * slab.chord.length() / 2.0),
+        (ChordSampling::Naive, factor * chord_end / 2.0),
     ];
     for (sampling, want) in cases {
         let got = qb1d(&medium, &plane, &seg, r, &u, sampling, vis)
