@@ -236,12 +236,18 @@ mod tests {
         // `1 / c1` to the division's rounding, although `τ = c1 Δ` overflows (it gave 0
         // while the integral was formed as `Δ (1 − e^{−τ}) / τ`); from the far end of a
         // falling exponent by symmetry, `e^{c1 s1} / c1` for `c1 < 0`.
-        assert_eq!(affine_chord_integral(0.0, 1e300, 0.0, 1e10), Some(1e-300));
+        assert_eq!(
+            affine_chord_integral(0.0, 1e300, 0.0, 1e10),
+            Some(1.0 / 1e300)
+        );
         assert_eq!(
             affine_chord_integral(0.0, 2e305, 0.0, 3e42),
             Some(1.0 / 2e305)
         );
-        assert_eq!(affine_chord_integral(0.0, -1e300, -1e10, 0.0), Some(1e-300));
+        assert_eq!(
+            affine_chord_integral(0.0, -1e300, -1e10, 0.0),
+            Some(1.0 / 1e300)
+        );
     }
 
     #[test]
