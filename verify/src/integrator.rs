@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use glam::DVec3;
 use photon_kernels::control_variate::ChordSampling;
 use photon_kernels::estimator::{
-    Medium as KMedium, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d_from, vb, vp0d,
+    Medium as KMedium, PlaneView, ShortEdges, bb1d, pb2d, pb3d, pp3d, qb0d, qb1d_from, vb, vp0d,
 };
 use photon_kernels::geometry::Segment;
 use photon_kernels::kernel::Kernel;
@@ -460,6 +460,17 @@ impl<'a> Pass<'a> {
         let (w, h) = (cam.width as usize, cam.height as usize);
         let tile = TILE as usize;
         let (tiles_x, tiles_y) = (w.div_ceil(tile), h.div_ceil(tile));
+        // Each plane's view of the camera, once for the pass, where the camera rays'
+        // segments start at the camera (in the medium).
+        let views: Vec<PlaneView<'_, ShortEdges>> = match &self.prims {
+            Some(prims) if settings.estimator == Estimator::Qb1d && camera_inside => prims
+                .planes
+                .items
+                .par_iter()
+                .map(|q| q.view_from(cam.position, self.r))
+                .collect(),
+            _ => Vec::new(),
+        };
         let tiles: Vec<Option<Vec<(usize, DVec3)>>> = (0..tiles_x * tiles_y)
             .into_par_iter()
             .map(|t| {
@@ -508,6 +519,7 @@ impl<'a> Pass<'a> {
                     &mut out,
                     &self.counters,
                     Some((t as u32, &pixels)),
+                    &views,
                 );
                 let pixels = rays
                     .iter()
@@ -754,6 +766,7 @@ fn pixel_in<P: Phase + Send + Sync>(
         &mut out,
         counters,
         None,
+        &[],
     );
     ray.finish(scene, settings, medium, &batch, &out, rng)
 }
@@ -854,6 +867,8 @@ struct Batch {
 
 /// The volume component along each segment of `batch` into `out` (the segments of
 /// one image tile, or one ray's): `rngs[batch.pixel[k]]` draws segment `k`'s numbers.
+/// `views` holds each plane's view of the camera for `qb1d`, formed once per pass
+/// (empty: formed per tile entry, from the batch's first segment).
 #[allow(clippy::too_many_arguments)]
 fn volume<P: Phase + Send + Sync>(
     scene: &Scene,
@@ -866,6 +881,7 @@ fn volume<P: Phase + Send + Sync>(
     out: &mut [DVec3],
     counters: &Counters,
     tile: Option<(u32, &[(u32, u32); TILE_PIXELS])>,
+    views: &[PlaneView<'_, ShortEdges>],
 ) {
     let segs = &batch.segs[..];
     counters
@@ -933,16 +949,20 @@ fn volume<P: Phase + Send + Sync>(
         let blurred = settings.estimator == Estimator::Qb1d;
         let info = &prims.plane_info;
         // Per tile entry, each plane's view of the camera (for qb1d), colour and
-        // blockers are formed once. The view serves the segments that start at the
-        // camera (all of them when the camera is in an unbounded medium); others, such
-        // as a ray's later medium intervals, get `slab_chord`'s chord from it instead.
+        // shadow test are looked up once. The view serves the segments that start at
+        // the camera (all of them when the camera is in an unbounded medium); others,
+        // such as a ray's later medium intervals, get `slab_chord`'s chord from it
+        // instead.
         let camera = segs.first().map_or(DVec3::ZERO, |s| s.origin());
         prims.planes.for_each_candidate_prepared(
             tile,
             segs,
             |i, q| {
-                let view = blurred.then(|| q.view_from(camera, r));
-                let shadows = ShadowTest::plane(scene, q, info.blockers(i));
+                let view = match views.get(i as usize) {
+                    Some(&view) => Some(view),
+                    None => blurred.then(|| q.view_from(camera, r)),
+                };
+                let shadows = info.shadow_test(i, q);
                 let group = info.group(i);
                 (view, group.chroma, media.of(group.channel), shadows)
             },

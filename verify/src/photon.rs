@@ -141,8 +141,9 @@ pub struct PlaneGroup {
 /// the kernel weight (f64), and what the renderer adds (colour, order, visibility
 /// flag) is shared by a group of consecutive planes. The colour of a path is the
 /// product of its light's colour and the albedos it met, so a pass has few groups.
-/// Each plane has 12 bytes of [`PlaneMeta`] more: its group, and the triangles that can
-/// block its shadow rays.
+/// Each plane has 16 bytes of [`PlaneMeta`] more: its group, and the triangles that can
+/// block its shadow rays; and 36 bytes per listed triangle (its id, and where it
+/// crosses the plane).
 #[derive(Clone, Debug, Default)]
 pub struct PlaneStore {
     /// The planes, ordered by group.
@@ -153,6 +154,10 @@ pub struct PlaneStore {
     pub meta: Vec<PlaneMeta>,
     /// The triangle lists of [`PlaneMeta`], concatenated.
     pub blocker_ids: Vec<u32>,
+    /// Beside [`blocker_ids`](Self::blocker_ids): the crossings of each plane's listed
+    /// triangles with it, packed at the start of its range ([`InPlaneBlockers`]),
+    /// formed once at tracing for all the plane's shadow rays.
+    crossings: Vec<Crossing>,
 }
 
 /// A plane's group and the triangles that can block its shadow rays.
@@ -165,6 +170,8 @@ pub struct PlaneMeta {
     /// Its length; `u32::MAX` if the list was too long to keep (its shadow rays use the
     /// scene's BVH).
     len: u32,
+    /// How many of the listed triangles cross the plane ([`PlaneStore::crossings`]).
+    crossings: u32,
 }
 
 /// What can block the shadow rays of a plane (or a volume).
@@ -204,10 +211,7 @@ impl<'a> Blockers<'a> {
 
 /// What one primitive's shadow rays are tested against, formed once per batch: its
 /// [`Blockers`], or for a plane with a triangle list that list read in the plane
-/// ([`InPlaneBlockers`]).
-// Formed once per tile entry on the stack and read by reference: boxing the list
-// would allocate per entry.
-#[allow(clippy::large_enum_variant)]
+/// ([`InPlaneBlockers`], from [`PlaneStore::shadow_test`]).
 #[derive(Clone, Copy, Debug)]
 pub enum ShadowTest<'a> {
     /// The blockers as listed (no list, a list, or the scene).
@@ -217,16 +221,6 @@ pub enum ShadowTest<'a> {
 }
 
 impl<'a> ShadowTest<'a> {
-    /// The test for `plane`'s shadow rays: in its own coordinates where `blockers` is a
-    /// list, else `blockers` itself.
-    pub fn plane(scene: &Scene, plane: &'a Plane, blockers: Blockers<'a>) -> Self {
-        match blockers {
-            Blockers::Triangles(ids) => InPlaneBlockers::new(scene, plane, ids)
-                .map_or(Self::Blockers(blockers), Self::InPlane),
-            _ => Self::Blockers(blockers),
-        }
-    }
-
     /// Whether a shadow ray must be tested at all.
     pub fn any(&self) -> bool {
         match self {
@@ -246,7 +240,7 @@ impl<'a> ShadowTest<'a> {
 }
 
 /// A plane's listed blockers where they cross its plane, in its coordinates `(α, β)`,
-/// for the many shadow rays of one batch (formed once per plane and image tile).
+/// for all its shadow rays (the crossings formed once, when the plane is stored).
 ///
 /// A shadow ray of the plane runs inside it, from `(α, 0)` on edge `a` to `(α, β)`
 /// along `b`; a triangle that crosses the plane does so in a segment, and blocks the
@@ -262,8 +256,7 @@ impl<'a> ShadowTest<'a> {
 pub struct InPlaneBlockers<'a> {
     plane: &'a Plane,
     inv_len_b: f64,
-    len: usize,
-    crossings: [Crossing; MAX_BLOCKERS],
+    crossings: &'a [Crossing],
 }
 
 /// Where a triangle crosses a plane: `β(α) = beta_lo + (α − alpha_lo) slope` for
@@ -276,29 +269,7 @@ struct Crossing {
     slope: f64,
 }
 
-impl<'a> InPlaneBlockers<'a> {
-    /// The crossings of the triangles `ids` with `plane`; `None` for a list longer
-    /// than [`MAX_BLOCKERS`] (a plane's own lists never are).
-    pub fn new(scene: &Scene, plane: &'a Plane, ids: &[u32]) -> Option<Self> {
-        if ids.len() > MAX_BLOCKERS {
-            return None;
-        }
-        let f = plane.frame();
-        let mut out = Self {
-            plane,
-            inv_len_b: 1.0 / f.edge_b().length(),
-            len: 0,
-            crossings: [Crossing::default(); MAX_BLOCKERS],
-        };
-        for &t in ids {
-            if let Some(c) = crossing(plane, &scene.triangles[t as usize]) {
-                out.crossings[out.len] = c;
-                out.len += 1;
-            }
-        }
-        Some(out)
-    }
-
+impl InPlaneBlockers<'_> {
     /// Whether the plane's shadow ray from `origin` (on edge `a`) for `dist` along `w_b`
     /// is unblocked. (Inlined into its one caller, the plane loop's visibility
     /// closure: called there, it costs the render about 3 % more instructions.)
@@ -306,7 +277,7 @@ impl<'a> InPlaneBlockers<'a> {
     pub fn visible(&self, origin: DVec3, dist: f64) -> bool {
         let alpha = self.plane.frame().coordinates(origin).0;
         let beta = dist * self.inv_len_b;
-        !self.crossings[..self.len].iter().any(|c| {
+        !self.crossings.iter().any(|c| {
             let at = c.beta_lo + (alpha - c.alpha_lo) * c.slope;
             alpha >= c.alpha_lo && alpha <= c.alpha_hi && at > 0.0 && at < beta
         })
@@ -373,6 +344,21 @@ impl PlaneStore {
     /// The group of plane `i`.
     pub fn group(&self, i: u32) -> &PlaneGroup {
         &self.groups[self.meta[i as usize].group as usize]
+    }
+
+    /// The test for the shadow rays of plane `i`, which is `plane`: its listed
+    /// triangles read in its own coordinates ([`InPlaneBlockers`]), or its
+    /// [`blockers`](Self::blockers) (none, or the scene).
+    pub fn shadow_test<'a>(&'a self, i: u32, plane: &'a Plane) -> ShadowTest<'a> {
+        let m = self.meta[i as usize];
+        match self.blockers(i) {
+            Blockers::Triangles(_) => ShadowTest::InPlane(InPlaneBlockers {
+                plane,
+                inv_len_b: 1.0 / plane.frame().edge_b().length(),
+                crossings: &self.crossings[m.first as usize..(m.first + m.crossings) as usize],
+            }),
+            blockers => ShadowTest::Blockers(blockers),
+        }
     }
 
     /// What can block the shadow rays of plane `i`.
@@ -555,6 +541,7 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
         groups: Vec::new(),
         meta: Vec::with_capacity(traced.len()),
         blocker_ids: Vec::new(),
+        crossings: Vec::new(),
     };
     for (i, (key, plane, blockers)) in traced.into_iter().enumerate() {
         let (bits, order, needs_visibility, channel) = key;
@@ -574,19 +561,30 @@ pub fn trace(scene: &Scene, settings: &TraceSettings) -> PhotonMap {
             _ => store.groups.push(group),
         }
         let first = store.blocker_ids.len() as u32;
-        let len = if blockers.len == TracedBlockers::MANY {
-            u32::MAX
+        let (len, crossings) = if blockers.len == TracedBlockers::MANY {
+            (u32::MAX, 0)
         } else {
             let ids = &blockers.ids[..blockers.len as usize];
             store.blocker_ids.extend_from_slice(ids);
+            let crossed = ids
+                .iter()
+                .filter_map(|&t| crossing(&plane, &scene.triangles[t as usize]));
+            let n_before = store.crossings.len();
+            store.crossings.extend(crossed);
+            let crossings = store.crossings.len() - n_before;
+            // Padding to the list's length keeps both vectors indexed by `first`.
+            store
+                .crossings
+                .resize(store.blocker_ids.len(), Crossing::default());
             map.stats.blocker_lists += u64::from(!ids.is_empty());
             map.stats.blocker_triangles += ids.len() as u64;
-            ids.len() as u32
+            (ids.len() as u32, crossings as u32)
         };
         store.meta.push(PlaneMeta {
             group: store.groups.len() as u32 - 1,
             first,
             len,
+            crossings,
         });
         store.planes.push(plane);
     }

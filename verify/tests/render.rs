@@ -1015,7 +1015,7 @@ fn rays_meet_a_wall_just_ahead_of_their_origin() {
 /// own coordinates (`InPlaneBlockers`, what the renderer uses).
 #[test]
 fn plane_blocker_lists_agree_with_the_bvh() {
-    use photon_verify::photon::{self, Blockers, InPlaneBlockers, TraceSettings};
+    use photon_verify::photon::{self, Blockers, ShadowTest, TraceSettings};
     use photon_verify::sampling::Rng;
     for name in ["cornell-fog", "blinds"] {
         let s = scene(name, 4);
@@ -1051,8 +1051,10 @@ fn plane_blocker_lists_agree_with_the_bvh() {
                     list, bvh,
                     "{name}: plane {i}, ray from {o:?} along {w:?} for {t}: list {list}, BVH {bvh}"
                 );
-                if let Blockers::Triangles(ids) = blockers {
-                    let list = InPlaneBlockers::new(&s, q, ids).expect("a plane's own list");
+                if let Blockers::Triangles(_) = blockers {
+                    let ShadowTest::InPlane(list) = store.shadow_test(i as u32, q) else {
+                        panic!("{name}: plane {i}'s list is not read in the plane");
+                    };
                     let in_plane = !list.visible(o, t);
                     in_plane_blocked += u64::from(in_plane);
                     assert_eq!(
