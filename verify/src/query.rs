@@ -450,25 +450,42 @@ pub(crate) fn pixel_spans(
     if !(first <= last) {
         return spans;
     }
-    for y in first as usize..=last as usize {
-        let (y0, y1) = (y as f64 - m, y as f64 + 1.0 + m);
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (k, &a) in poly.iter().enumerate() {
-            let b = poly[if k + 1 == poly.len() { 0 } else { k + 1 }];
+    // Each vertex and each edge visits only the rows near its own `y` range (one more
+    // either side: the strips overlap by the margin), and tests them exactly.
+    let (first, last) = (first as usize, last as usize);
+    let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); last - first + 1];
+    let rows_near = |y_lo: f64, y_hi: f64| {
+        let lo = ((y_lo - 1.0 - m).floor() - 1.0).max(first as f64) as usize;
+        let hi = ((y_hi + m).floor() + 1.0).min(last as f64) as usize;
+        lo..=hi
+    };
+    let strip = |y: usize| (y as f64 - m, y as f64 + 1.0 + m);
+    let mut widen = |y: usize, x: f64| {
+        let (lo, hi) = &mut ranges[y - first];
+        (*lo, *hi) = (lo.min(x), hi.max(x));
+    };
+    for (k, &a) in poly.iter().enumerate() {
+        let b = poly[if k + 1 == poly.len() { 0 } else { k + 1 }];
+        for y in rows_near(a.1, a.1) {
+            let (y0, y1) = strip(y);
             if y0 <= a.1 && a.1 <= y1 {
-                (lo, hi) = (lo.min(a.0), hi.max(a.0));
+                widen(y, a.0);
             }
+        }
+        for y in rows_near(a.1.min(b.1), a.1.max(b.1)) {
+            let (y0, y1) = strip(y);
             for side in [y0, y1] {
                 if (a.1 - side) * (b.1 - side) < 0.0 {
-                    let x = a.0 + (side - a.1) * (b.0 - a.0) / (b.1 - a.1);
-                    (lo, hi) = (lo.min(x), hi.max(x));
+                    widen(y, a.0 + (side - a.1) * (b.0 - a.0) / (b.1 - a.1));
                 }
             }
         }
-        let last_col = (width - 1) as f64;
+    }
+    let last_col = (width - 1) as f64;
+    for (j, (lo, hi)) in ranges.into_iter().enumerate() {
         let (x_lo, x_hi) = ((lo - m).floor().max(0.0), (hi + m).floor().min(last_col));
         if x_lo <= x_hi {
-            spans.push((y, x_lo as usize, x_hi as usize));
+            spans.push((first + j, x_lo as usize, x_hi as usize));
         }
     }
     spans
