@@ -181,7 +181,8 @@ pub struct PassStats {
     pub shadow_rays_skipped: u64,
     /// Primitives built, by kind: points, beams, planes, volumes.
     pub primitives: [u64; 4],
-    /// Seconds spent tracing photons and building BVHs.
+    /// Seconds spent tracing photons and storing the primitives (a primitive BVH is
+    /// built by the first query that needs it, in `render_seconds`).
     pub build_seconds: f64,
     /// Seconds spent rendering.
     pub render_seconds: f64,

@@ -1051,7 +1051,7 @@ pub fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
 
 /// Bytes per stored primitive by kind (kernel primitive, power, order, flag): points,
 /// beams, planes (the kernel's plane and its [`PlaneMeta`], without the blocker lists
-/// of 4 bytes a triangle: see [`PlaneStore`]), volumes.
+/// of 36 bytes a triangle: see [`PlaneStore`]), volumes.
 pub const BYTES_PER_PRIMITIVE: [usize; 4] = [
     std::mem::size_of::<Stored<PhotonPoint>>(),
     std::mem::size_of::<Stored<PhotonBeam>>(),

@@ -16,7 +16,11 @@ use crate::scene::bvh::{MIN_MARGIN, WideBox, build_bvhs, culling_ray};
 pub struct PrimitiveIndex<T> {
     /// The primitives.
     pub items: Vec<T>,
-    bvh: Option<(Bvh2, CwBvh)>,
+    /// Their widened bounds.
+    boxes: Vec<WideBox>,
+    /// The BVH over `boxes`, built by the first query that needs it: a tiled render's
+    /// camera rays read the grid alone, and with planes or beams need no BVH at all.
+    bvh: OnceLock<Option<(Bvh2, CwBvh)>>,
     /// Camera-ray candidates by image tile, built before rendering.
     grid: OnceLock<TileGrid>,
 }
@@ -27,7 +31,8 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         if items.is_empty() {
             return Self {
                 items,
-                bvh: None,
+                boxes: Vec::new(),
+                bvh: OnceLock::new(),
                 grid: OnceLock::new(),
             };
         }
@@ -40,12 +45,22 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
             .iter()
             .map(|&(lo, hi)| WideBox::new(lo, hi, margin))
             .collect();
-        let bvh = build_bvhs(&boxes, BvhBuildParams::fast_build());
         Self {
             items,
-            bvh: Some(bvh),
+            boxes,
+            bvh: OnceLock::new(),
             grid: OnceLock::new(),
         }
+    }
+
+    /// The BVH, built on first use; `None` without primitives.
+    fn bvh(&self) -> Option<&(Bvh2, CwBvh)> {
+        self.bvh
+            .get_or_init(|| {
+                (!self.boxes.is_empty())
+                    .then(|| build_bvhs(&self.boxes, BvhBuildParams::fast_build()))
+            })
+            .as_ref()
     }
 
     /// Builds the camera-ray candidates by image tile (once): `hull(prim)` gives points
@@ -120,7 +135,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         s_max: f64,
         mut f: impl FnMut(u32, &'s T),
     ) {
-        let Some((_, bvh)) = &self.bvh else { return };
+        let Some((_, bvh)) = self.bvh() else { return };
         bvh.ray_traverse_anyhit(culling_ray(origin, dir, s_max), |_, id| {
             let i = bvh.primitive_indices[id];
             f(i, &self.items[i as usize]);
@@ -129,7 +144,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
 
     /// Calls `f` for every primitive whose box may contain `p` (a superset).
     pub fn for_each_at_point(&self, p: DVec3, mut f: impl FnMut(u32, &T)) {
-        let Some((bvh2, _)) = &self.bvh else { return };
+        let Some((bvh2, _)) = self.bvh() else { return };
         let q = Vec3A::new(p.x as f32, p.y as f32, p.z as f32);
         bvh2.point_traverse(q, |bvh, node| {
             let node = &bvh.nodes[node as usize];
