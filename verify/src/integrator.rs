@@ -181,6 +181,10 @@ pub struct PassStats {
     pub shadow_rays_skipped: u64,
     /// Primitives built, by kind: points, beams, planes, volumes.
     pub primitives: [u64; 4],
+    /// Primitive kinds whose camera grid would have exceeded
+    /// [`MAX_GRID_ENTRIES`](crate::query::MAX_GRID_ENTRIES), so that their camera rays
+    /// queried the BVH instead (slower, the same estimate).
+    pub grids_over_cap: u64,
     /// Seconds spent tracing photons and storing the primitives (a primitive BVH is
     /// built by the first query that needs it, in `render_seconds`).
     pub build_seconds: f64,
@@ -243,8 +247,9 @@ impl Primitives {
     }
 
     /// Builds the camera-ray candidates by image tile of every kind (for
-    /// [`Pass::render`]); supports as in [`Primitives::build`], blur radius `r`.
-    fn prepare_camera_grids(&self, proj: &Projection, r: f64, planes_r: f64) {
+    /// [`Pass::render`]); supports as in [`Primitives::build`], blur radius `r`. Returns
+    /// how many kinds' grids were over their cap (those query the BVH).
+    fn prepare_camera_grids(&self, proj: &Projection, r: f64, planes_r: f64) -> u64 {
         let c = proj.position();
         // Cubes of half-width h around the ends contain the balls of radius r: the hull
         // of a beam's (a point's) cubes contains its support, whose distance from the
@@ -257,11 +262,11 @@ impl Primitives {
             })
         };
         let reach = h * 3f64.sqrt() * (1.0 + 1e-9);
-        self.points.prepare_camera_grid(proj, |p| {
+        let points = self.points.prepare_camera_grid(proj, |p| {
             let x = p.prim.position();
             (cube(x).to_vec(), (c - x).length() - reach)
         });
-        self.beams.prepare_camera_grid(proj, |b| {
+        let beams = self.beams.prepare_camera_grid(proj, |b| {
             let (b, e) = (&b.prim, b.prim.edge());
             let (p0, d) = (b.origin(), e.dir * e.length);
             let t = ((c - p0).dot(d) / d.length_squared()).clamp(0.0, 1.0);
@@ -275,7 +280,7 @@ impl Primitives {
             (v, near)
         });
         let hp = planes_r * (1.0 + 1e-9);
-        self.planes.prepare_camera_grid(proj, |q| {
+        let planes = self.planes.prepare_camera_grid(proj, |q| {
             let (f, p) = (q.frame(), q.frame().origin());
             let n = f.normal() * hp;
             let mut v = Vec::with_capacity(8);
@@ -289,8 +294,13 @@ impl Primitives {
             let near = gap - hp - 1e-9 * (gap + (c - p).length());
             (v, near)
         });
-        self.volumes
+        let volumes = self
+            .volumes
             .prepare_camera_grid(proj, |v| (v.prim.frame().corners().to_vec(), 0.0));
+        [points, beams, planes, volumes]
+            .iter()
+            .filter(|&&built| !built)
+            .count() as u64
     }
 
     /// Counts by kind: points, beams, planes, volumes.
@@ -371,6 +381,7 @@ impl<'a> Pass<'a> {
         let cam = scene.camera;
         let camera_inside = scene.in_medium(cam.position);
         // Camera rays query the primitives of their image tile instead of the BVHs.
+        let mut grids_over_cap = 0;
         let grids = match (&self.prims, Projection::new(&cam)) {
             (Some(prims), Some(proj)) => {
                 let planes_r = if settings.estimator == Estimator::Qb1d {
@@ -378,7 +389,7 @@ impl<'a> Pass<'a> {
                 } else {
                     0.0
                 };
-                prims.prepare_camera_grids(&proj, self.r, planes_r);
+                grids_over_cap = prims.prepare_camera_grids(&proj, self.r, planes_r);
                 true
             }
             _ => false,
@@ -388,6 +399,7 @@ impl<'a> Pass<'a> {
             _ => self.render_rows(camera_inside, stop)?,
         };
         let mut stats = self.stats();
+        stats.grids_over_cap = grids_over_cap;
         stats.render_seconds = t1.elapsed().as_secs_f64();
         Some((image, stats))
     }
@@ -462,14 +474,21 @@ impl<'a> Pass<'a> {
         let tile = TILE as usize;
         let (tiles_x, tiles_y) = (w.div_ceil(tile), h.div_ceil(tile));
         // Each plane's view of the camera, once for the pass, where the camera rays'
-        // segments start at the camera (in the medium).
+        // segments start at the camera (in the medium), and up to MAX_VIEWS planes
+        // (152 B each); beyond, each tile entry forms its own.
         let views: Vec<PlaneView<'_, ShortEdges>> = match &self.prims {
-            Some(prims) if settings.estimator == Estimator::Qb1d && camera_inside => prims
-                .planes
-                .items
-                .par_iter()
-                .map(|q| q.view_from(cam.position, self.r))
-                .collect(),
+            Some(prims)
+                if settings.estimator == Estimator::Qb1d
+                    && camera_inside
+                    && prims.planes.len() <= MAX_VIEWS =>
+            {
+                prims
+                    .planes
+                    .items
+                    .par_iter()
+                    .map(|q| q.view_from(cam.position, self.r))
+                    .collect()
+            }
             _ => Vec::new(),
         };
         let tiles: Vec<Option<Vec<(usize, DVec3)>>> = (0..tiles_x * tiles_y)
@@ -856,6 +875,9 @@ impl CameraRay {
     }
 }
 
+/// The most planes whose camera views a pass forms up front (about 2.5 GiB of views).
+const MAX_VIEWS: usize = 1 << 24;
+
 /// Medium segments of camera rays queried together, and the pixel (index into the
 /// batch's random-number generators) each belongs to.
 #[derive(Default)]
@@ -869,7 +891,8 @@ struct Batch {
 /// The volume component along each segment of `batch` into `out` (the segments of
 /// one image tile, or one ray's): `rngs[batch.pixel[k]]` draws segment `k`'s numbers.
 /// `views` holds each plane's view of the camera for `qb1d`, formed once per pass
-/// (empty: formed per tile entry, from the batch's first segment).
+/// (empty: formed per candidate, from the origin of the batch's first segment — once per
+/// tile entry, or per segment and candidate without a tile).
 #[allow(clippy::too_many_arguments)]
 fn volume<P: Phase + Send + Sync>(
     scene: &Scene,

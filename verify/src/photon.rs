@@ -137,7 +137,7 @@ pub struct PlaneGroup {
     pub channel: u8,
 }
 
-/// Photon planes at the kernel's own 128 bytes each: the grey part of the power `Φ` is
+/// Photon planes at the kernel's own 112 bytes each: the grey part of the power `Φ` is
 /// the kernel weight (f64), and what the renderer adds (colour, order, visibility
 /// flag) is shared by a group of consecutive planes. The colour of a path is the
 /// product of its light's colour and the albedos it met, so a pass has few groups.
@@ -165,7 +165,8 @@ pub struct PlaneStore {
 pub struct PlaneMeta {
     /// Its group, an index into [`PlaneStore::groups`].
     pub group: u32,
-    /// Where its triangle list starts in [`PlaneStore::blocker_ids`].
+    /// Where its triangle list starts in [`PlaneStore::blocker_ids`], and its
+    /// crossings in [`PlaneStore::crossings`].
     first: u32,
     /// Its length; `u32::MAX` if the list was too long to keep (its shadow rays use the
     /// scene's BVH).

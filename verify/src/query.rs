@@ -21,8 +21,9 @@ pub struct PrimitiveIndex<T> {
     /// The BVH over `boxes`, built by the first query that needs it: a tiled render's
     /// camera rays read the grid alone, and with planes or beams need no BVH at all.
     bvh: OnceLock<Option<(Bvh2, CwBvh)>>,
-    /// Camera-ray candidates by image tile, built before rendering.
-    grid: OnceLock<TileGrid>,
+    /// Camera-ray candidates by image tile, built before rendering; `None` if they
+    /// would exceed [`MAX_GRID_ENTRIES`] (the camera rays then query the BVH).
+    grid: OnceLock<Option<TileGrid>>,
 }
 
 impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
@@ -66,9 +67,17 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// Builds the camera-ray candidates by image tile (once): `hull(prim)` gives points
     /// whose convex hull contains the primitive's support, and a lower bound on the
     /// support's distance from the camera (0 if unknown).
-    pub fn prepare_camera_grid(&self, proj: &Projection, hull: impl Fn(&T) -> (Vec<DVec3>, f64)) {
+    ///
+    /// Returns whether the grid is there: `false` where it would hold more than
+    /// [`MAX_GRID_ENTRIES`] primitive–tile entries.
+    pub fn prepare_camera_grid(
+        &self,
+        proj: &Projection,
+        hull: impl Fn(&T) -> (Vec<DVec3>, f64),
+    ) -> bool {
         self.grid
-            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(&hull)));
+            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(&hull), MAX_GRID_ENTRIES))
+            .is_some()
     }
 
     /// Calls `f(i, prim, k)` for every primitive `i` that segment `k` of `segs` may meet
@@ -101,7 +110,7 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
         mut f: impl FnMut(u32, &'s T, &C, usize),
     ) {
         match (tile, self.grid.get()) {
-            (Some((t, pixels)), Some(grid)) => {
+            (Some((t, pixels)), Some(Some(grid))) => {
                 let (ids, masks) = grid.tile(t);
                 for (&i, &mask) in ids.iter().zip(masks) {
                     let prim = &self.items[i as usize];
@@ -171,6 +180,13 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
 /// the primitives whose footprint meets it, each with the mask of its pixels that the
 /// footprint meets, one bit per pixel.
 pub const TILE: u32 = 8;
+
+/// The most primitive–tile entries a camera grid may hold: 28 bytes each while it is
+/// built (about 4 GiB here), beside the primitives' own budget
+/// ([`DEFAULT_MAX_PRIMITIVES`](crate::render::DEFAULT_MAX_PRIMITIVES)). A plane of the
+/// default scene at 256² meets about 54 tiles; at higher resolutions or with many
+/// large primitives a pass can need more, and its camera rays then query the BVH.
+pub const MAX_GRID_ENTRIES: usize = 150_000_000;
 
 /// Pixels per tile, the bits of a tile mask.
 pub const TILE_PIXELS: usize = (TILE * TILE) as usize;
@@ -361,7 +377,13 @@ pub(crate) fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64,
 }
 
 impl TileGrid {
-    fn build(proj: &Projection, hulls: impl Iterator<Item = (Vec<DVec3>, f64)>) -> Self {
+    /// The grid of the supports `hulls` (as [`PrimitiveIndex::prepare_camera_grid`]);
+    /// `None` once it would hold more than `max_entries` entries.
+    fn build(
+        proj: &Projection,
+        hulls: impl Iterator<Item = (Vec<DVec3>, f64)>,
+        max_entries: usize,
+    ) -> Option<Self> {
         let t = TILE as usize;
         let (width, height) = (proj.width as usize, proj.height as usize);
         let (tiles_x, tiles_y) = (width.div_ceil(t), height.div_ceil(t));
@@ -373,7 +395,12 @@ impl TileGrid {
             let i = i as u32;
             match footprint(proj, &points, near) {
                 Footprint::None => {}
-                Footprint::All => pairs.extend((0..n_tiles as u32).map(|t| (t, i, u64::MAX))),
+                Footprint::All => {
+                    if pairs.len() + n_tiles > max_entries {
+                        return None;
+                    }
+                    pairs.extend((0..n_tiles as u32).map(|t| (t, i, u64::MAX)));
+                }
                 Footprint::Polygon(poly) => {
                     let spans = pixel_spans(&poly, width, height);
                     let Some(&(y_first, _, _)) = spans.first() else {
@@ -400,6 +427,9 @@ impl TileGrid {
                             pairs.push(((ty * tiles_x + tx) as u32, i, mask));
                         }
                     }
+                    if pairs.len() > max_entries {
+                        return None;
+                    }
                 }
             }
         }
@@ -420,11 +450,11 @@ impl TileGrid {
             masks[slot] = mask;
             next[t as usize] += 1;
         }
-        Self {
+        Some(Self {
             offsets,
             entries,
             masks,
-        }
+        })
     }
 
     fn tile(&self, t: u32) -> (&[u32], &[u64]) {
@@ -584,6 +614,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A grid is built up to its cap of entries and not beyond: a square filling a
+    /// 90° view of 64×64 pixels meets all 8×8 tiles (route: the geometry, the square
+    /// reaching ten times past the view's edges), so it needs 64 entries; a hull
+    /// reaching behind the camera meets every tile too.
+    #[test]
+    fn tile_grid_stops_at_its_cap() {
+        use super::{Projection, TileGrid};
+        use glam::DVec3;
+        let camera = crate::scene::Camera {
+            position: DVec3::ZERO,
+            forward: DVec3::Z,
+            right: DVec3::X,
+            up: DVec3::Y,
+            width: 64,
+            height: 64,
+        };
+        let proj = Projection::new(&camera).expect("a regular camera");
+        let square = || {
+            let c = [(-10.0, -10.0), (10.0, -10.0), (-10.0, 10.0), (10.0, 10.0)];
+            std::iter::once((c.map(|(x, y)| DVec3::new(x, y, 1.0)).to_vec(), 0.5))
+        };
+        let grid = TileGrid::build(&proj, square(), 64).expect("within its cap");
+        assert_eq!(grid.entries.len(), 64);
+        assert!(grid.masks.iter().all(|&m| m == u64::MAX));
+        assert!(TileGrid::build(&proj, square(), 63).is_none());
+        let behind = || std::iter::once((vec![DVec3::new(0.0, 0.0, -1.0), DVec3::Z], 0.0));
+        assert_eq!(
+            TileGrid::build(&proj, behind(), 64).map(|g| g.entries.len()),
+            Some(64)
+        );
+        assert!(TileGrid::build(&proj, behind(), 63).is_none());
     }
 
     #[test]

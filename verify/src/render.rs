@@ -34,8 +34,9 @@ pub struct RenderOptions {
     pub quiet: bool,
 }
 
-/// The default primitive budget: about 10 GiB of primitives and BVH nodes at ~200 bytes
-/// each, well inside a 24 GiB machine.
+/// The default primitive budget: about 10 GiB of primitives and BVH nodes or camera
+/// views at ~200 bytes each, well inside a 24 GiB machine beside the camera grid (at
+/// most [`MAX_GRID_ENTRIES`](crate::query::MAX_GRID_ENTRIES) entries, about 4 GiB).
 pub const DEFAULT_MAX_PRIMITIVES: u64 = 50_000_000;
 
 /// What a render produced.
@@ -197,6 +198,17 @@ pub fn render_observed(
             *s += *p;
             *q += *p * *p;
         }
+        if stats.grids_over_cap > 0 && totals.grids_over_cap == 0 {
+            bar.suspend(|| {
+                eprintln!(
+                    "photon-verify: pass {}: {} primitive kinds would need more than {} camera-grid entries; \
+                     their camera rays query the BVH instead (slower, the same estimate)",
+                    passes + 1,
+                    stats.grids_over_cap,
+                    crate::query::MAX_GRID_ENTRIES
+                )
+            });
+        }
         accumulate(&mut totals, &stats);
         passes += 1;
         elapsed = start.elapsed().as_secs_f64();
@@ -322,6 +334,7 @@ fn accumulate(t: &mut PassStats, s: &PassStats) {
     for (a, b) in t.primitives.iter_mut().zip(s.primitives) {
         *a += b;
     }
+    t.grids_over_cap += s.grids_over_cap;
     t.build_seconds += s.build_seconds;
     t.render_seconds += s.render_seconds;
 }

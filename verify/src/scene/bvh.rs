@@ -169,7 +169,7 @@ impl ShadowSegment {
 
 impl TriangleBvh {
     /// Builds the BVH; boxes are widened by `1e-6` of the scene's extent (at least
-    /// [`MIN_MARGIN`]) plus f32 rounding, far more than the f32 culling ray's own error
+    /// `MIN_MARGIN`) plus f32 rounding, far more than the f32 culling ray's own error
     /// inside the scene.
     pub fn build(tris: &[Triangle]) -> Self {
         if tris.is_empty() {
