@@ -826,7 +826,11 @@ impl CameraRay {
         let first = batch.segs.len();
         let mut tr = DVec3::ONE;
         for &(s0, s1) in intervals.iter() {
-            if let Some(seg) = Segment::new(origin + dir * s0, dir, 0.0, s1 - s0) {
+            // The camera's own point where the interval starts there: `o + d · 0` is not
+            // `o` bit for bit for a coordinate of −0.0, and the planes' views of the
+            // camera serve only segments that start exactly at it.
+            let start = if s0 == 0.0 { origin } else { origin + dir * s0 };
+            if let Some(seg) = Segment::new(start, dir, 0.0, s1 - s0) {
                 batch.segs.push(seg);
                 batch.pixel.push(pixel);
                 batch.tr_before.push(tr);

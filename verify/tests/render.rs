@@ -606,6 +606,29 @@ fn a_pass_does_not_depend_on_the_thread_count() {
     }
 }
 
+/// A camera at `x = −0.0` renders bit for bit as one at `+0.0` (route: they are the same
+/// point). Each camera segment must start at the camera's own point for the planes'
+/// views of it to serve it; `o + d · 0` gave `+0.0` for `−0.0`, and those segments fell
+/// back to the general chord, a few ulp apart.
+#[test]
+fn a_camera_at_minus_zero_renders_as_at_plus_zero() {
+    let s = settings(Qb1d, 500, 0.02, (1, u32::MAX), 602);
+    let run = |x: f64| {
+        let mut scene = scene("cornell-fog", 16);
+        scene.camera.position.x = x;
+        let pass = Pass::new(&scene, &s, 0);
+        pass.render(&AtomicBool::new(false)).expect("renders").0
+    };
+    let (plus, minus) = (run(0.0), run(-0.0));
+    assert!(plus.iter().any(|p| *p != DVec3::ZERO), "a black image");
+    let differing = plus
+        .iter()
+        .zip(&minus)
+        .filter(|(a, b)| a.to_array().map(f64::to_bits) != b.to_array().map(f64::to_bits))
+        .count();
+    assert_eq!(differing, 0, "{differing} pixels differ between x = +0.0 and −0.0");
+}
+
 // --- 5. Bad inputs ---
 
 /// A small valid scene file; `{camera}` and `{medium}` are replaced by the test.
