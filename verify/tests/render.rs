@@ -626,7 +626,10 @@ fn a_camera_at_minus_zero_renders_as_at_plus_zero() {
         .zip(&minus)
         .filter(|(a, b)| a.to_array().map(f64::to_bits) != b.to_array().map(f64::to_bits))
         .count();
-    assert_eq!(differing, 0, "{differing} pixels differ between x = +0.0 and −0.0");
+    assert_eq!(
+        differing, 0,
+        "{differing} pixels differ between x = +0.0 and −0.0"
+    );
 }
 
 // --- 5. Bad inputs ---
