@@ -526,11 +526,14 @@ pub(crate) fn pixel_spans(
             }
         }
     }
-    let last_col = (width - 1) as f64;
+    // The columns `⌊lo − m⌋ ..= ⌊hi + m⌋` within the image, without `floor` (a call
+    // under SSE2): a row meets the image where `hi + m ≥ 0` and `lo − m < width`, and
+    // there the truncations of the clamped, non-negative ends are their floors.
     for (j, (lo, hi)) in ranges.into_iter().enumerate() {
-        let (x_lo, x_hi) = ((lo - m).floor().max(0.0), (hi + m).floor().min(last_col));
-        if x_lo <= x_hi {
-            spans.push((first + j, x_lo as usize, x_hi as usize));
+        if lo <= hi && hi + m >= 0.0 && lo - m < width as f64 {
+            let x_lo = (lo - m).max(0.0) as usize;
+            let x_hi = ((hi + m) as usize).min(width - 1);
+            spans.push((first + j, x_lo, x_hi));
         }
     }
     spans
