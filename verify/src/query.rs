@@ -2,11 +2,13 @@
 //! points against them.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{DMat3, DVec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::cwbvh::CwBvh;
+use rayon::prelude::*;
 
 use crate::scene::Camera;
 use crate::scene::bvh::{MIN_MARGIN, WideBox, build_bvhs, culling_ray};
@@ -73,10 +75,10 @@ impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     pub fn prepare_camera_grid(
         &self,
         proj: &Projection,
-        hull: impl Fn(&T) -> (Vec<DVec3>, f64),
+        hull: impl Fn(&T) -> (Vec<DVec3>, f64) + Sync,
     ) -> bool {
         self.grid
-            .get_or_init(|| TileGrid::build(proj, self.items.iter().map(&hull), MAX_GRID_ENTRIES))
+            .get_or_init(|| TileGrid::build(proj, &self.items, &hull, MAX_GRID_ENTRIES))
             .is_some()
     }
 
@@ -376,75 +378,102 @@ pub(crate) fn polygon_meets_rect(poly: &[(f64, f64)], x0: f64, x1: f64, y0: f64,
     true
 }
 
+/// The tiles (index, pixel mask) that the footprint of the hull of `points` meets
+/// ([`footprint`], [`pixel_spans`]), in tile order.
+fn footprint_tiles(
+    proj: &Projection,
+    points: &[DVec3],
+    near: f64,
+    tiles_x: usize,
+    n_tiles: usize,
+) -> Vec<(u32, u64)> {
+    let t = TILE as usize;
+    let (width, height) = (proj.width as usize, proj.height as usize);
+    match footprint(proj, points, near) {
+        Footprint::None => Vec::new(),
+        Footprint::All => (0..n_tiles as u32).map(|t| (t, u64::MAX)).collect(),
+        Footprint::Polygon(poly) => {
+            let spans = pixel_spans(&poly, width, height);
+            let Some(&(y_first, _, _)) = spans.first() else {
+                return Vec::new();
+            };
+            let (ty0, ty1) = (y_first / t, spans[spans.len() - 1].0 / t);
+            let tx0 = spans.iter().map(|s| s.1).min().unwrap_or(0) / t;
+            let tx1 = spans.iter().map(|s| s.2).max().unwrap_or(0) / t;
+            let row_len = tx1 - tx0 + 1;
+            // The masks over the tiles of the footprint's bounding box.
+            let mut local = vec![0u64; row_len * (ty1 - ty0 + 1)];
+            for (y, x_lo, x_hi) in spans {
+                let (ty, row) = (y / t, y % t);
+                for tx in x_lo / t..=x_hi / t {
+                    let lo = x_lo.max(tx * t) - tx * t;
+                    let hi = x_hi.min(tx * t + t - 1) - tx * t;
+                    let bits = (u64::MAX >> (63 - (hi - lo))) << (row * t + lo);
+                    local[(ty - ty0) * row_len + (tx - tx0)] |= bits;
+                }
+            }
+            // Sized exactly: a pass holds every primitive's list at once.
+            let mut tiles = Vec::with_capacity(local.iter().filter(|&&m| m != 0).count());
+            for (j, &mask) in local.iter().enumerate() {
+                if mask != 0 {
+                    let (ty, tx) = (ty0 + j / row_len, tx0 + j % row_len);
+                    tiles.push(((ty * tiles_x + tx) as u32, mask));
+                }
+            }
+            tiles
+        }
+    }
+}
+
 impl TileGrid {
-    /// The grid of the supports `hulls` (as [`PrimitiveIndex::prepare_camera_grid`]);
-    /// `None` once it would hold more than `max_entries` entries.
-    fn build(
+    /// The grid of the supports `hull(item)` of `items` (as
+    /// [`PrimitiveIndex::prepare_camera_grid`]), their footprints in parallel; `None` if
+    /// it would hold more than `max_entries` entries.
+    fn build<T: Sync>(
         proj: &Projection,
-        hulls: impl Iterator<Item = (Vec<DVec3>, f64)>,
+        items: &[T],
+        hull: impl Fn(&T) -> (Vec<DVec3>, f64) + Sync,
         max_entries: usize,
     ) -> Option<Self> {
         let t = TILE as usize;
         let (width, height) = (proj.width as usize, proj.height as usize);
         let (tiles_x, tiles_y) = (width.div_ceil(t), height.div_ceil(t));
         let n_tiles = tiles_x * tiles_y;
-        let mut pairs: Vec<(u32, u32, u64)> = Vec::new();
-        // The masks of one footprint, over the tiles of its bounding box.
-        let mut local: Vec<u64> = Vec::new();
-        for (i, (points, near)) in hulls.enumerate() {
-            let i = i as u32;
-            match footprint(proj, &points, near) {
-                Footprint::None => {}
-                Footprint::All => {
-                    if pairs.len() + n_tiles > max_entries {
-                        return None;
-                    }
-                    pairs.extend((0..n_tiles as u32).map(|t| (t, i, u64::MAX)));
+        // Each primitive's (tile, mask) entries; once the count passes the cap, the
+        // rest are skipped.
+        let count = AtomicUsize::new(0);
+        let per_item: Vec<Vec<(u32, u64)>> = items
+            .par_iter()
+            .map(|item| {
+                if count.load(Ordering::Relaxed) > max_entries {
+                    return Vec::new();
                 }
-                Footprint::Polygon(poly) => {
-                    let spans = pixel_spans(&poly, width, height);
-                    let Some(&(y_first, _, _)) = spans.first() else {
-                        continue;
-                    };
-                    let (ty0, ty1) = (y_first / t, spans[spans.len() - 1].0 / t);
-                    let tx0 = spans.iter().map(|s| s.1).min().unwrap_or(0) / t;
-                    let tx1 = spans.iter().map(|s| s.2).max().unwrap_or(0) / t;
-                    let row_len = tx1 - tx0 + 1;
-                    local.clear();
-                    local.resize(row_len * (ty1 - ty0 + 1), 0);
-                    for (y, x_lo, x_hi) in spans {
-                        let (ty, row) = (y / t, y % t);
-                        for tx in x_lo / t..=x_hi / t {
-                            let lo = x_lo.max(tx * t) - tx * t;
-                            let hi = x_hi.min(tx * t + t - 1) - tx * t;
-                            let bits = (u64::MAX >> (63 - (hi - lo))) << (row * t + lo);
-                            local[(ty - ty0) * row_len + (tx - tx0)] |= bits;
-                        }
-                    }
-                    for (j, &mask) in local.iter().enumerate() {
-                        if mask != 0 {
-                            let (ty, tx) = (ty0 + j / row_len, tx0 + j % row_len);
-                            pairs.push(((ty * tiles_x + tx) as u32, i, mask));
-                        }
-                    }
-                    if pairs.len() > max_entries {
-                        return None;
-                    }
-                }
-            }
+                let (points, near) = hull(item);
+                let tiles = footprint_tiles(proj, &points, near, tiles_x, n_tiles);
+                count.fetch_add(tiles.len(), Ordering::Relaxed);
+                tiles
+            })
+            .collect();
+        if count.into_inner() > max_entries {
+            return None;
         }
+        let pairs = per_item
+            .iter()
+            .enumerate()
+            .flat_map(|(i, tiles)| tiles.iter().map(move |&(t, mask)| (t, i as u32, mask)));
         // Counting sort by tile, stable: indices stay ascending within a tile.
         let mut offsets = vec![0u32; n_tiles + 1];
-        for &(t, _, _) in &pairs {
+        for (t, _, _) in pairs.clone() {
             offsets[t as usize + 1] += 1;
         }
         for t in 0..n_tiles {
             offsets[t + 1] += offsets[t];
         }
         let mut next = offsets.clone();
-        let mut entries = vec![0u32; pairs.len()];
-        let mut masks = vec![0u64; pairs.len()];
-        for &(t, i, mask) in &pairs {
+        let total = offsets[n_tiles] as usize;
+        let mut entries = vec![0u32; total];
+        let mut masks = vec![0u64; total];
+        for (t, i, mask) in pairs {
             let slot = next[t as usize] as usize;
             entries[slot] = i;
             masks[slot] = mask;
@@ -636,20 +665,17 @@ mod tests {
             height: 64,
         };
         let proj = Projection::new(&camera).expect("a regular camera");
-        let square = || {
-            let c = [(-10.0, -10.0), (10.0, -10.0), (-10.0, 10.0), (10.0, 10.0)];
-            std::iter::once((c.map(|(x, y)| DVec3::new(x, y, 1.0)).to_vec(), 0.5))
-        };
-        let grid = TileGrid::build(&proj, square(), 64).expect("within its cap");
+        let c = [(-10.0, -10.0), (10.0, -10.0), (-10.0, 10.0), (10.0, 10.0)];
+        let square = [(c.map(|(x, y)| DVec3::new(x, y, 1.0)).to_vec(), 0.5)];
+        let hull = |h: &(Vec<DVec3>, f64)| h.clone();
+        let grid = TileGrid::build(&proj, &square, hull, 64).expect("within its cap");
         assert_eq!(grid.entries.len(), 64);
         assert!(grid.masks.iter().all(|&m| m == u64::MAX));
-        assert!(TileGrid::build(&proj, square(), 63).is_none());
-        let behind = || std::iter::once((vec![DVec3::new(0.0, 0.0, -1.0), DVec3::Z], 0.0));
-        assert_eq!(
-            TileGrid::build(&proj, behind(), 64).map(|g| g.entries.len()),
-            Some(64)
-        );
-        assert!(TileGrid::build(&proj, behind(), 63).is_none());
+        assert!(TileGrid::build(&proj, &square, hull, 63).is_none());
+        let behind = [(vec![DVec3::new(0.0, 0.0, -1.0), DVec3::Z], 0.0)];
+        let all = TileGrid::build(&proj, &behind, hull, 64).map(|g| g.entries.len());
+        assert_eq!(all, Some(64));
+        assert!(TileGrid::build(&proj, &behind, hull, 63).is_none());
     }
 
     #[test]
