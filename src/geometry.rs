@@ -352,20 +352,42 @@ pub struct LocalChord {
 impl LocalChord {
     /// The reference `s_ref` and span referred to the chord's own start,
     /// `s_ref + span.s_minus` and `[0, length]`; a coordinate `c(σ)` of the old
-    /// reference becomes `c.at(span.s_minus)` there. For an estimator whose exponent
-    /// `σ_t s_ref` overflows at the reference although it is finite along the chord
-    /// (a huge `σ_t`, the reference far into a long chord). Out of line, with scalar
+    /// reference becomes `c.at(span.s_minus)` there. For
+    /// [`with_finite_exponent`](Self::with_finite_exponent): out of line, with scalar
     /// arguments, so that a caller's values stay in registers on its hot path (the
     /// chord passed whole makes LLVM store it there).
     #[cold]
     #[inline(never)]
-    pub(crate) fn at_start(s_ref: f64, span: Chord) -> (f64, Chord) {
+    fn at_start(s_ref: f64, span: Chord) -> (f64, Chord) {
         let lo = span.s_minus;
         let span = Chord {
             s_minus: 0.0,
             s_plus: span.s_plus - lo,
         };
         (s_ref + lo, span)
+    }
+
+    /// The chord and its coordinates `coords(σ)` as an estimator integrates them with
+    /// extinction `σ_t`: unchanged where the exponent `σ_t s_ref` at the reference is
+    /// finite, else referred to the chord's start ([`at_start`](Self::at_start)), where
+    /// it is finite along the chord (a huge `σ_t`, the reference far into a long chord).
+    #[inline(always)]
+    pub(crate) fn with_finite_exponent<const N: usize>(
+        self,
+        sigma_t: f64,
+        coords: [Affine; N],
+    ) -> (Self, [Affine; N]) {
+        if sigma_t * self.s_ref < f64::INFINITY {
+            return (self, coords);
+        }
+        let lo = self.span.s_minus;
+        let (s_ref, span) = Self::at_start(self.s_ref, self.span);
+        let local = Self {
+            s_ref,
+            span,
+            ..self
+        };
+        (local, coords.map(|c| c.shifted(lo)))
     }
 }
 

@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::{Contribution, Edge, Medium, at_point};
 use crate::control_variate::{ChordSampling, estimate_value};
-use crate::geometry::{Affine, LocalChord, Parallelogram, Segment, SlabChord, Viewpoint};
+use crate::geometry::{Affine, Parallelogram, Segment, SlabChord, Viewpoint};
 use crate::math;
 use crate::pair::quotients;
 use crate::phase::Phase;
@@ -442,14 +442,11 @@ fn qb1d_on<P: Phase, D: EdgeDepths>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     // Integrate in the local parameter σ = s − s_ref: the chord's length keeps full
-    // relative accuracy however far the camera is. Where `σ_t s_ref` overflows (a huge
-    // σ_t, the reference far into a long chord), from the chord's start instead.
-    let (mut alpha, mut beta, mut local) = (slab.local_alpha, slab.local_beta, slab.local);
-    if !(medium.sigma_t() * local.s_ref < f64::INFINITY) {
-        let lo = local.span.s_minus;
-        (alpha, beta) = (alpha.shifted(lo), beta.shifted(lo));
-        (local.s_ref, local.span) = LocalChord::at_start(local.s_ref, local.span);
-    }
+    // relative accuracy however far the camera is (from the chord's start where
+    // `σ_t s_ref` overflows).
+    let (local, [alpha, beta]) = slab
+        .local
+        .with_finite_exponent(medium.sigma_t(), [slab.local_alpha, slab.local_beta]);
     let origin = plane.frame.origin();
     let exponent = Affine {
         at0: medium.sigma_t() * local.s_ref + plane.edge_exponent(alpha.at0, beta.at0),

@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::{Contribution, Edge, Medium, at_point};
 use crate::control_variate::{ChordSampling, estimate_value};
-use crate::geometry::{Affine, LocalChord, Parallelepiped, Segment};
+use crate::geometry::{Affine, Parallelepiped, Segment};
 use crate::math;
 use crate::phase::Phase;
 
@@ -182,14 +182,10 @@ pub fn vb<P: Phase>(
     // O(det), the exponent is O(1) at σ = 0 and its rate times the chord length is
     // O(1) too: nothing cancels. The chord length carries the same rounding of det as
     // the Jacobian, which cancels in their ratio.
-    let (mut coords, mut local) = (bc.local_coords, bc.local);
-    // Where `σ_t s_ref` overflows (a huge σ_t, the reference far into a long chord),
-    // from the chord's start instead.
-    if !(medium.sigma_t() * local.s_ref < f64::INFINITY) {
-        let lo = local.span.s_minus;
-        coords = coords.map(|c| c.shifted(lo));
-        (local.s_ref, local.span) = LocalChord::at_start(local.s_ref, local.span);
-    }
+    // From the chord's start where `σ_t s_ref` overflows.
+    let (local, coords) = bc
+        .local
+        .with_finite_exponent(medium.sigma_t(), bc.local_coords);
     let exponent = Affine {
         at0: medium.sigma_t() * local.s_ref + volume.edge_exponent(coords.map(|c| c.at0)),
         rate: medium.sigma_t() + volume.edge_exponent(coords.map(|c| c.rate)),
