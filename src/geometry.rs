@@ -358,6 +358,7 @@ impl LocalChord {
     /// chord passed whole makes LLVM store it there).
     #[cold]
     #[inline(never)]
+    #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
     fn at_start(s_ref: f64, span: Chord) -> (f64, Chord) {
         let lo = span.s_minus;
         let span = Chord {
@@ -372,6 +373,7 @@ impl LocalChord {
     /// finite, else referred to the chord's start ([`at_start`](Self::at_start)), where
     /// it is finite along the chord (a huge `σ_t`, the reference far into a long chord).
     #[inline(always)]
+    #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
     pub(crate) fn with_finite_exponent<const N: usize>(
         self,
         sigma_t: f64,
@@ -660,6 +662,7 @@ impl Parallelogram {
     /// `None` where a square under- or overflows (edges below about 1e-154 beside long
     /// ones), for the caller's scaled form.
     #[inline(always)]
+    #[cfg_attr(not(feature = "planes"), allow(dead_code))]
     pub(crate) fn dual_lengths(&self) -> Option<[f64; 2]> {
         let [x, y, z] = self.duals.each_ref().map(Pair::load);
         let squares = x * x + y * y + z * z;

@@ -83,6 +83,7 @@ mod sse2 {
 
         /// `√x` in each lane (`sqrtpd`, correctly rounded).
         #[inline(always)]
+        #[cfg_attr(not(feature = "planes"), allow(dead_code))]
         pub(crate) fn sqrt(self) -> Self {
             unsafe { Self(_mm_sqrt_pd(self.0)) }
         }
@@ -163,6 +164,7 @@ mod lanes {
 
         /// `√x` in each lane.
         #[inline(always)]
+        #[cfg_attr(not(feature = "planes"), allow(dead_code))]
         pub(crate) fn sqrt(self) -> Self {
             Self(self.0.map(crate::math::sqrt))
         }
@@ -190,6 +192,7 @@ pub(crate) use lanes::Pair;
 
 /// `[a₀ / b₀, a₁ / b₁]` by one paired division (`divpd`), each correctly rounded.
 #[inline(always)]
+#[cfg_attr(not(feature = "planes"), allow(dead_code))]
 pub(crate) fn quotients(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     (Pair::load(&a) / Pair::load(&b)).lanes()
 }

@@ -172,6 +172,10 @@ impl Edge {
 
     /// Whether the edge is usable: finite, unit direction (to 1e-9), length ≥ 0.
     #[inline]
+    #[cfg_attr(
+        not(any(feature = "beams", feature = "planes", feature = "volumes")),
+        allow(dead_code)
+    )]
     pub(crate) fn is_valid(&self) -> bool {
         self.dir.is_finite()
             && (self.dir.length_squared() - 1.0).abs() <= 1e-9
@@ -183,6 +187,7 @@ impl Edge {
     /// The edge along `v` whose whole optical depth is `depth`: direction `v/|v|`,
     /// length `|v|`, decay `depth/|v|`.
     #[inline]
+    #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
     pub(crate) fn from_vector_depth(v: DVec3, depth: f64) -> Self {
         let length = v.length();
         Self {
@@ -194,6 +199,7 @@ impl Edge {
 
     /// The edge vector `length · dir`.
     #[inline]
+    #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
     pub(crate) fn vector(&self) -> DVec3 {
         self.dir * self.length
     }
