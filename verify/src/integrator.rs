@@ -381,18 +381,16 @@ impl<'a> Pass<'a> {
         let cam = scene.camera;
         let camera_inside = scene.in_medium(cam.position);
         // Camera rays query the primitives of their image tile instead of the BVHs.
-        let mut grids_over_cap = 0;
-        let grids = match (&self.prims, Projection::new(&cam)) {
+        let (grids, grids_over_cap) = match (&self.prims, Projection::new(&cam)) {
             (Some(prims), Some(proj)) => {
                 let planes_r = if settings.estimator == Estimator::Qb1d {
                     self.r
                 } else {
                     0.0
                 };
-                grids_over_cap = prims.prepare_camera_grids(&proj, self.r, planes_r);
-                true
+                (true, prims.prepare_camera_grids(&proj, self.r, planes_r))
             }
-            _ => false,
+            _ => (false, 0),
         };
         let image = match (grids, scene.medium) {
             (true, Some(m)) => self.render_tiles(&m, camera_inside, stop)?,

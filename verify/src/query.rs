@@ -31,14 +31,6 @@ pub struct PrimitiveIndex<T> {
 impl<T: Copy + Send + Sync> PrimitiveIndex<T> {
     /// Builds the index; `bounds(prim)` gives each primitive's support as a box.
     pub fn build(items: Vec<T>, bounds: impl Fn(&T) -> (DVec3, DVec3)) -> Self {
-        if items.is_empty() {
-            return Self {
-                items,
-                boxes: Vec::new(),
-                bvh: OnceLock::new(),
-                grid: OnceLock::new(),
-            };
-        }
         let raw: Vec<(DVec3, DVec3)> = items.iter().map(&bounds).collect();
         let extent = raw.iter().fold(0.0f64, |m, (lo, hi)| {
             m.max(lo.abs().max_element()).max(hi.abs().max_element())
