@@ -1737,3 +1737,27 @@ fn qb1d_edge_band_l1_is_first_order() {
     }
     assert_order("Q-B1D L1 across an edge", &rs, &l1, 1.0, None);
 }
+
+/// P-B3D of a ball of radius 1e6 behind an optical depth of 705, where `K₃ ∫` alone
+/// (≈ 2.4e-19 · 6.6e-307) underflows to 0 but the value, with a photon weight of 1e30,
+/// is about 6e-297. Route: a segment along `+x` through the ball's centre at
+/// `x = 705 + r` in a medium of `σ_t = 1`, so the chord is `[705, 705 + 2r]` and
+/// `∫ Tr = e^{−705} (1 − e^{−2r})`; the value is formed as the exponential of the sum
+/// of its factors' logarithms, `ln(3/4π) − 3 ln r − 705 + ln(σ_s/σ_t) − ln 4π + ln Φ`.
+#[test]
+fn pb3d_large_ball_under_dense_medium_keeps_its_value() {
+    let fog = Medium::new(0.5, 0.5, Isotropic).unwrap();
+    let (r, depth, weight) = (1e6, 705.0, 1e30);
+    let photon = PhotonPoint::new(DVec3::new(depth + r, 0.0, 0.0), DVec3::Y, weight).unwrap();
+    let seg = Segment::new(DVec3::ZERO, DVec3::X, 0.0, 4.0 * r).unwrap();
+    let got = pb3d(&fog, &photon, &seg, r).expect("the segment crosses the ball");
+    let ln_want =
+        (0.75 / PI).ln() - 3.0 * r.ln() - depth + fog.albedo().ln() - (4.0 * PI).ln() + weight.ln();
+    let want = ln_want.exp();
+    assert!(want > 1e-300, "the value is normal: {want:e}");
+    assert!(
+        (got.value - want).abs() <= 1e-12 * want,
+        "pb3d {:e}, expected {want:e}",
+        got.value
+    );
+}
