@@ -111,7 +111,7 @@ pub fn naive(
 }
 
 /// Eq. (10) for the exact integrand `T(s) = exp(−(c0 + c1 s))` with
-/// `exponent = (c0, c1)`: analytic
+/// `exponent = Affine { at0: c0, rate: c1 }`: analytic
 /// [`affine_chord_integral`] plus `(1/N) Σ (V(s_i) − 1) T(s_i) / p(s_i)`.
 ///
 /// # Numerics

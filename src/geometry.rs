@@ -253,9 +253,9 @@ impl Segment {
         crate::math::min_or_second(crate::math::max_or_second(s, self.s_min), self.s_max)
     }
 
-    /// The local frame of a primitive at `centre`: the parameter `s_ref` of the foot of
-    /// the perpendicular from `centre` to the segment's line, and the offset
-    /// `y(s_ref) − centre`. Chords are computed in `σ = s − s_ref`, so their length
+    /// The local frame of a primitive at `anchor`: the parameter `s_ref` of the foot of
+    /// the perpendicular from `anchor` to the segment's line, and the offset
+    /// `y(s_ref) − anchor`. Chords are computed in `σ = s − s_ref`, so their length
     /// does not lose `ε · s` to the difference of two large parameters.
     #[inline(always)]
     fn local_frame_clamped(&self, anchor: DVec3) -> (f64, DVec3) {
@@ -395,6 +395,12 @@ impl LocalChord {
 
 /// An interval `[s_minus, s_plus]` of a camera segment's parameter, inside the segment:
 /// the overlap of the segment with a primitive's support.
+///
+/// `s_minus ≤ s_plus` is expected but not enforced (the fields are public). The chords
+/// the crate's queries return are ordered; the functions that take one from the caller
+/// (those of [`control_variate`](crate::control_variate)) return `None` for an unordered
+/// or non-finite chord, before any visibility query. `Chord`'s own methods do not check
+/// ([`length`](Self::length) is then negative).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chord {
     /// Where the segment enters the support.
@@ -405,6 +411,13 @@ pub struct Chord {
 
 impl Chord {
     /// `s_plus − s_minus`.
+    ///
+    /// # Numerics
+    ///
+    /// One subtraction, but each end carries its own rounding, about `ε |s|`: a chord far
+    /// from `s = 0` beside its length (`|s| ≫ length`) has its length only to about
+    /// `ε |s| / length` relative, which is why [`LocalChord`] keeps a primitive's chord in
+    /// a local parameter. Negative for an unordered chord (`s_minus > s_plus`).
     #[inline]
     #[must_use]
     pub fn length(&self) -> f64 {
@@ -700,6 +713,12 @@ impl Parallelogram {
     }
 
     /// The plane coordinates `(α, β, h)` of a point: `x = p + α a + β b + h n̂`.
+    ///
+    /// # Numerics
+    ///
+    /// Dot products of `x − p` with the duals and `n̂`, so each coordinate errs by a few
+    /// `ε |x − p|` times its gradient's length: for a point far from `p` beside the edges,
+    /// `α` is good to about `ε |x − p| |dual_a|` absolute (`β` likewise), not to an ulp.
     #[inline]
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> (f64, f64, f64) {
@@ -1174,6 +1193,12 @@ impl Parallelepiped {
     }
 
     /// The local coordinates `(α, β, γ)` of a point.
+    ///
+    /// # Numerics
+    ///
+    /// Cramer's rule, `(x − p)·n_m / det`: for a nearly flat box each coordinate is
+    /// uncertain by about `ε |x − p| |n_m| / |det|`, the amplification that
+    /// [`chord`](Self::chord)'s `# Numerics` explains and avoids for chords.
     #[inline]
     #[must_use]
     pub fn coordinates(&self, x: DVec3) -> [f64; 3] {
@@ -1620,6 +1645,12 @@ pub fn point_segment_distance(seg: &Segment, x: DVec3) -> Option<(f64, f64)> {
 ///
 /// Duff et al. 2017, *Building an Orthonormal Basis, Revisited*, JCGT 6(1): branchless
 /// but for the sign, no singularity at `n_z = −1`.
+///
+/// # Numerics
+///
+/// `n` is assumed unit and not checked: otherwise `t1`, `t2` are in general neither unit
+/// nor orthogonal to `n`. The one division, by `sign(n_z) + n_z` (`−0.0` takes the sign
+/// −1), never divides by ~0: its magnitude is `1 + |n_z| ≥ 1`. NaN in gives NaN out.
 #[inline]
 #[must_use]
 pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {

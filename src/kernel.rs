@@ -2,7 +2,9 @@
 //!
 //! `K_n(d; r)` integrates to 1 over `R^n` as a function of the point at distance `d`
 //! from the centre, with support `d ≤ r`. The blur dimension of an estimator
-//! (`DESIGN.md`: `n = 3 − dim(X) − dim(Y)`) selects which one it uses.
+//! (Bitterli & Jarosz 2017, *Beyond Points and Beams*: `n = 3 − dim(X) − dim(Y)` for a
+//! photon sample `X` and a camera sample `Y`; each estimator's is in the table of the
+//! README's "The estimators" section) selects which one it uses.
 
 use core::f64::consts::PI;
 

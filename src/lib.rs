@@ -4,7 +4,7 @@
 //! transmittance integrals, phase functions, density kernels, the geometry of camera
 //! segments against photon points, beams, planes and volumes, their Jacobians, the
 //! control variate for blurred photon planes, and one estimator function per row of
-//! the table in `DESIGN.md`.
+//! the table in [`estimator`] (also in the README's "The estimators" section).
 //!
 //! The method is Bitterli & Jarosz 2017, *Beyond Points and Beams: Higher-Dimensional
 //! Photon Samples for Volumetric Light Transport*, and its supplement (the control

@@ -33,8 +33,11 @@ pub trait Phase: Copy {
     fn eval(&self, cos: f64) -> Option<f64>;
 
     /// Samples the cosine of the scattering angle from a uniform `u ∈ [0, 1)`, with
-    /// density `2π f_p(cos)` over `cos ∈ [-1, 1]`. Returns `(cos θ, sin θ)`, both
-    /// computed without cancellation. `None` if `u ∉ [0, 1)`.
+    /// density `2π f_p(cos)` over `cos ∈ [-1, 1]`. Returns `(cos θ, sin θ)`.
+    ///
+    /// # Numerics
+    ///
+    /// Both computed without cancellation. `None` if `u ∉ [0, 1)`.
     fn sample_cos(&self, u: f64) -> Option<(f64, f64)>;
 
     /// Samples an outgoing direction for the incoming propagation direction `w_in`
@@ -61,6 +64,12 @@ pub trait Phase: Copy {
     }
 
     /// The pdf per steradian of [`sample`](Phase::sample): `f_p(w_in · w_out)`.
+    ///
+    /// # Numerics
+    ///
+    /// `None` where [`eval`](Phase::eval) of the dot product is: for this crate's phase
+    /// functions, where `w_in · w_out` is NaN (a NaN component, or `∞ · 0`). The
+    /// directions are not checked: non-unit or infinite ones give `Some` (clamped).
     #[inline]
     fn pdf(&self, w_in: DVec3, w_out: DVec3) -> Option<f64> {
         self.eval(w_in.dot(w_out))
@@ -89,6 +98,11 @@ impl Phase for Isotropic {
     }
 
     /// `cos = 1 - 2u`, `sin = 2 √(u (1 - u))`.
+    ///
+    /// # Numerics
+    ///
+    /// `sin` from `u (1 - u)`, not `√(1 - cos²)`, which cancels near `cos = ±1`; `cos`
+    /// is exact for `u ≥ 1/4` (Sterbenz), one rounding below. `None` if `u ∉ [0, 1)`.
     #[inline]
     fn sample_cos(&self, u: f64) -> Option<(f64, f64)> {
         math::is_unit_interval(u).then(|| (1.0 - 2.0 * u, 2.0 * math::sqrt(u * (1.0 - u))))
@@ -197,15 +211,20 @@ impl Phase for HenyeyGreenstein {
     /// (`= 1 + g - 2gu`, a sum of non-negative terms):
     ///
     /// `1 - cos = 2u (1 - g)² (1 + g(1 - u)) / d²`,
-    /// `1 + cos = 2(1 - u) (1 + g)² (1 - g u) / d²`,
+    /// `1 + cos = 2(1 - u) (1 + g)² (1 - g u) / d²`;
     ///
-    /// products of non-negative factors, each factor itself a sum of non-negative terms
-    /// once regrouped by the sign of `g` (`1 + g(1 − u) = (1 + g) − g u` for `g < 0`,
-    /// `1 − g u = (1 − g) + g(1 − u)` for `g > 0`), so nothing cancels; `cos` is taken from
-    /// whichever is smaller and `sin = √((1 - cos)(1 + cos))`. At `g = 0` this is
-    /// `cos = 1 - 2u` exactly. (Derived from the textbook inversion
-    /// `cos = (1 + g² - ((1 - g²)/(1 + g - 2gu))²) / (2g)`, which cancels
-    /// catastrophically as `g → 0`.)
+    /// `cos` is taken from whichever is smaller and `sin = √((1 - cos)(1 + cos))`.
+    /// (Derived from the textbook inversion
+    /// `cos = (1 + g² - ((1 - g²)/(1 + g - 2gu))²) / (2g)`.)
+    ///
+    /// # Numerics
+    ///
+    /// Both are products of non-negative factors, each factor itself a sum of
+    /// non-negative terms once regrouped by the sign of `g` (`1 + g(1 − u) = (1 + g) − g u`
+    /// for `g < 0`, `1 − g u = (1 − g) + g(1 − u)` for `g > 0`), so nothing cancels. At
+    /// `g = 0` this is `cos = 1 - 2u` exactly; the textbook inversion cancels
+    /// catastrophically as `g → 0`. `cos` is clamped to `[-1, 1]`; `None` if
+    /// `u ∉ [0, 1)`.
     #[inline]
     fn sample_cos(&self, u: f64) -> Option<(f64, f64)> {
         if !math::is_unit_interval(u) {

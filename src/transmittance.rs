@@ -1,8 +1,9 @@
 //! Transmittance in a homogeneous medium, its integrals along a chord, and free-flight
 //! sampling.
 //!
-//! Notation of `DESIGN.md`: `Tr(t) = exp(-σ_t t)`; a chord is an interval `[s0, s1]` of
-//! a camera segment's parameter.
+//! Notation of Bitterli & Jarosz 2017, *Beyond Points and Beams*, and Jarosz et al.
+//! 2011: `Tr(t) = exp(-σ_t t)`; a chord is an interval `[s0, s1]` of a camera
+//! segment's parameter.
 
 use crate::math;
 
@@ -177,7 +178,7 @@ pub fn free_flight_cdf(sigma_t: f64, t: f64) -> Option<f64> {
     (is_coefficient(sigma_t) && is_coefficient(t)).then(|| -math::expm1(-sigma_t * t))
 }
 
-/// Samples a parameter `s ∈ [s0, s1)` with pdf `p(s) ∝ Tr(s)` on the chord, for camera
+/// Samples a parameter `s ∈ [s0, s1]` with pdf `p(s) ∝ Tr(s)` on the chord, for camera
 /// points along a segment. Returns `(s, Tr(s) / p(s))`.
 ///
 /// The weight `Tr(s) / p(s)` is the same for every `s`: it is the
@@ -187,7 +188,10 @@ pub fn free_flight_cdf(sigma_t: f64, t: f64) -> Option<f64> {
 ///
 /// The offset `-log1p(u · expm1(-σ_t Δ)) / σ_t` keeps relative accuracy for optical
 /// depths from 1e-12 to 1e4 and becomes `u Δ` at `σ_t = 0`. `None` unless `σ_t ≥ 0`,
-/// `s0 ≤ s1`, all finite, `u ∈ [0, 1)`, and the weight is finite.
+/// `s0 ≤ s1`, all finite, `u ∈ [0, 1)`, and the weight is finite. The interval is
+/// closed: `s1` itself is returned for `s0 = s1`, and where rounding carries `s0 +
+/// offset` to `s1` or past it (clamped), for `u` near 1 — within about `ulp(s1) / Δ` of
+/// it in a thin medium, so a whole range of `u` for a chord short beside `|s1|`.
 #[inline]
 #[must_use]
 pub fn sample_chord(sigma_t: f64, s0: f64, s1: f64, u: f64) -> Option<(f64, f64)> {
@@ -203,7 +207,7 @@ pub fn sample_chord(sigma_t: f64, s0: f64, s1: f64, u: f64) -> Option<(f64, f64)
         // -log1p(u expm1(-τ)) / τ ∈ [0, 1), times Δ.
         delta * (-math::log1p(u * math::expm1(-tau)) / tau)
     };
-    // Rounding may push the offset to Δ itself; keep the half-open interval.
+    // Rounding may push `s0 + offset` to `s1` or past it; keep the closed interval.
     let s = (s0 + offset).min(s1);
     Some((s, weight))
 }

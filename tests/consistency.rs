@@ -1761,3 +1761,31 @@ fn pb3d_large_ball_under_dense_medium_keeps_its_value() {
         got.value
     );
 }
+
+/// `vp0d` and `pp3d` refuse an infinite camera weight, as their docs say (non-finite →
+/// `None`), also where the value would otherwise be 0: `vp0d` at an occluded point
+/// returned `Some` with value 0 for `+∞`, since its guard tested only `weight ≥ 0`.
+/// Weight 1 at the same camera point gives `Some`, so the refusal is the weight's.
+#[test]
+fn camera_weight_infinite_is_refused() {
+    let fog = Medium::new(0.5, 0.5, Isotropic).unwrap();
+    let volume = PhotonVolume::new(
+        DVec3::ZERO,
+        Edge::short(DVec3::X, 1.0),
+        Edge::short(DVec3::Y, 1.0),
+        Edge::short(DVec3::Z, 1.0),
+        1.0,
+    )
+    .unwrap();
+    // Along +z through the volume's centre (0.5, 0.5, 0.5), reached at s = 1.5.
+    let seg = Segment::new(DVec3::new(0.5, 0.5, -1.0), DVec3::Z, 0.0, 3.0).unwrap();
+    let s = 1.5;
+    let photon = PhotonPoint::new(seg.at(s), DVec3::X, 1.0).unwrap();
+    let occluded = |_: DVec3, _: DVec3, _: f64| false;
+    assert!(vp0d(&fog, &volume, &seg, (s, f64::INFINITY), occluded).is_none());
+    assert!(pp3d(&fog, &photon, &seg, (s, f64::INFINITY), Kernel::Box, 0.1).is_none());
+    let hidden = vp0d(&fog, &volume, &seg, (s, 1.0), occluded).expect("inside the volume");
+    assert_eq!(hidden.value, 0.0);
+    let seen = pp3d(&fog, &photon, &seg, (s, 1.0), Kernel::Box, 0.1).expect("inside the kernel");
+    assert!(seen.value > 0.0);
+}

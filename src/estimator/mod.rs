@@ -1,4 +1,6 @@
-//! One function per estimator of the `DESIGN.md` table, over a homogeneous medium.
+//! One function per estimator of Bitterli & Jarosz 2017, *Beyond Points and Beams*, and
+//! Jarosz et al. 2011 (the table below, as in the README's "The estimators" section),
+//! over a homogeneous medium.
 //!
 //! Each takes the medium, one photon primitive with its weight `Φ`, the camera
 //! segment, uniform numbers where it samples, and — where a sample needs it — a
@@ -100,6 +102,11 @@ impl<P: Phase> Medium<P> {
     }
 
     /// The single-scattering albedo `σ_s / σ_t`; 0 for a vacuum.
+    ///
+    /// # Numerics
+    ///
+    /// One rounding, always in `[0, 1]`: `σ_t = σ_s + σ_a` rounds to no less than `σ_s`.
+    /// A vacuum (`σ_t = 0`) gives 0 rather than `0/0`. Never NaN.
     #[inline]
     #[must_use]
     pub fn albedo(&self) -> f64 {

@@ -14,11 +14,23 @@ use crate::phase::Phase;
 /// its exponent is not computed at all).
 pub trait EdgeDepths: Copy + core::fmt::Debug + PartialEq + private::Sealed {
     /// The storage of the depths `[k_a t_a, k_b t_b]`; `None` if it cannot hold them.
+    ///
+    /// # Numerics
+    ///
+    /// [`AnyEdges`] holds any depths as given (never `None`, not checked for
+    /// finiteness); [`ShortEdges`] only exactly `[0, 0]` (either sign of zero, no
+    /// tolerance), so a short edge with a tiny non-zero decay gives `None`.
     fn from_depths(depths: [f64; 2]) -> Option<Self>;
     /// The depths `[k_a t_a, k_b t_b]` (0 for a short edge).
     fn depths(&self) -> [f64; 2];
     /// The exponent of the edges' distance throughput, `k_a t_a α + k_b t_b β` (exactly
     /// 0 for short edges and finite `α`, `β`).
+    ///
+    /// # Numerics
+    ///
+    /// [`AnyEdges`]: two products and a sum, rounded; NaN for a non-finite `α` or `β`
+    /// even beside a zero depth (`0 · ∞`). [`ShortEdges`]: the constant 0, its arguments
+    /// unread.
     fn exponent(&self, alpha: f64, beta: f64) -> f64;
 }
 
@@ -73,11 +85,11 @@ impl EdgeDepths for ShortEdges {
 /// vertex `x` along two path segments, with the weight `Φ` before the first swept
 /// distance.
 ///
-/// For a short–short plane from vertices `x_{l−2}, x_{l−1}` (`DESIGN.md`): `a` is
-/// segment `l−2` with its actual length `t_{l−2}`, `b` is segment `l−1` with its
-/// *unclamped* sampled length `ℓ_{l−1}`, both short. A point of the plane can then be
-/// hidden from its point on edge `a`: the estimators ask the visibility closure for
-/// `(x + α a, w_b, β t_b)`.
+/// For a short–short plane from vertices `x_{l−2}, x_{l−1}` (Bitterli & Jarosz 2017,
+/// Sec. 5): `a` is segment `l−2` with its actual length `t_{l−2}`, `b` is segment `l−1`
+/// with its *unclamped* sampled length `ℓ_{l−1}`, both short. A point of the plane can
+/// then be hidden from its point on edge `a`: the estimators ask the visibility closure
+/// for `(x + α a, w_b, β t_b)`.
 ///
 /// The frame is precomputed at construction, as a renderer does once per primitive.
 /// `PhotonPlane` (any edges, [`new`](Self::new)) is 128 bytes and
@@ -116,6 +128,12 @@ impl PhotonPlane {
 impl PhotonPlane<ShortEdges> {
     /// A short–short plane, checked as [`PhotonPlane::new`]; `None` also if an edge's
     /// optical depth `k t` is not 0 (a long edge).
+    ///
+    /// # Numerics
+    ///
+    /// `None` wherever [`PhotonPlane::new`] gives it, and where either product `k t` (as
+    /// rounded) is not exactly 0: no tolerance, so a chromatic short edge with a small
+    /// non-zero decay needs [`PhotonPlane::new`].
     #[must_use]
     pub fn short(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
         Self::build(origin, a, b, weight)
@@ -149,6 +167,12 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     }
 
     /// The first edge (direction and length recovered from the edge vector, to an ulp).
+    ///
+    /// # Numerics
+    ///
+    /// The vector is rebuilt from the frame, its length taken from its own square: to a
+    /// few ulp for lengths from about 1.5e-154 to 1.3e154. Beyond (`new` accepts them) the
+    /// length is inexact, 0 (direction and decay then NaN or ∞) or ∞ (direction 0).
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> Edge {
@@ -156,6 +180,11 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     }
 
     /// The second edge (direction and length recovered from the edge vector, to an ulp).
+    ///
+    /// # Numerics
+    ///
+    /// As [`edge_a`](Self::edge_a): to a few ulp for lengths from about 1.5e-154 to
+    /// 1.3e154; beyond, the length is inexact, 0 or ∞ (its square leaves the normal range).
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> Edge {
@@ -163,6 +192,12 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     }
 
     /// The weight `Φ` (recovered from the stored `Φ / |w_a × w_b|`, to an ulp or two).
+    ///
+    /// # Numerics
+    ///
+    /// `(Φ / J) · J` with `J` the [`area_jacobian`](Self::area_jacobian): three roundings
+    /// (the stored quotient, `J`, the product), so about `1.5 ε` relative; exactly 0 for
+    /// `Φ = 0`. Finite for every plane that was built (its `Φ / J` and `1 / J` are).
     #[inline]
     #[must_use]
     pub fn weight(&self) -> f64 {
@@ -200,6 +235,12 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     }
 
     /// The Q-B0D Jacobian `|(w_a × w_b) · w_c|` for a camera direction `w_c`.
+    ///
+    /// # Numerics
+    ///
+    /// Assumes a unit `w_c` (not checked: the result scales with `|w_c|`). The
+    /// [`area_jacobian`](Self::area_jacobian) times `|w_c · n̂|`, two more roundings; 0
+    /// where `w_c · n̂` is (a ray parallel to the plane).
     #[inline]
     #[must_use]
     pub fn ray_jacobian(&self, w_c: DVec3) -> f64 {

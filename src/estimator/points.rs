@@ -87,7 +87,7 @@ pub fn pp3d<P: Phase>(
     r: f64,
 ) -> Option<Contribution> {
     let (s, weight) = camera;
-    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0) {
+    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0 && weight.is_finite()) {
         return None;
     }
     let k = kernel.k3((photon.position - seg.at(s)).length(), r)?;

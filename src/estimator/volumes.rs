@@ -75,6 +75,13 @@ impl PhotonVolume {
 
     /// The Jacobian `|det[w_a, w_b, w_d]| = |det[a, b, d]| / (|a| |b| |d|)`, from the
     /// frame's own `det` (that of the chord lengths).
+    ///
+    /// # Numerics
+    ///
+    /// Each length from its own square: a few ulp for edges from about 1.5e-154 to
+    /// 1.3e154. Beyond (`new` accepts them) a square leaves the normal range and the
+    /// Jacobian is inexact (an edge of 1e-160: 6e-6 relative), ∞ (below about 2e-162)
+    /// or 0 (above 1.3e154).
     #[inline]
     #[must_use]
     pub fn jacobian(&self) -> f64 {
@@ -137,7 +144,7 @@ pub fn vp0d<P: Phase>(
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
     let (s, weight) = camera;
-    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0) {
+    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0 && weight.is_finite()) {
         return None;
     }
     let c = volume.frame.coordinates(seg.at(s));
