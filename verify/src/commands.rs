@@ -101,6 +101,9 @@ pub struct ProbeArgs {
     /// Camera samples of the ray per pass.
     #[arg(long, default_value_t = 64)]
     pub samples: u64,
+    /// No progress spinner.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 fn parse_vec(s: &str, what: &str) -> Result<DVec3, String> {
@@ -243,17 +246,21 @@ pub fn render(args: RenderArgs) -> Result<(), String> {
     let paths = render::write_outputs(&rendered, &args.out)?;
     if !args.quiet {
         let s = &rendered.summary;
+        let note = match (s.interrupted, s.partial_pass) {
+            (_, Some([done, all])) => {
+                format!(
+                    " (interrupted in the first pass: {done} of {all} pixels rendered, the rest black)"
+                )
+            }
+            (true, None) => " (interrupted: completed passes kept)".to_string(),
+            (false, None) => String::new(),
+        };
         eprintln!(
-            "{}: {} passes of {} in {:.2} s{}; wrote {}, {}, {}",
+            "{}: {} passes of {} in {:.2} s{note}; wrote {}, {}, {}",
             s.scene,
             s.passes,
             s.estimator,
             s.seconds,
-            if s.interrupted {
-                " (interrupted: completed passes kept)"
-            } else {
-                ""
-            },
             paths[0].display(),
             paths[1].display(),
             paths[2].display()
@@ -276,6 +283,11 @@ pub fn probe(args: ProbeArgs) -> Result<(), String> {
         scene.clip_distance = Some(d);
     }
     let stop = stop_flag();
+    let bar = render::DelayedBar::new(
+        args.quiet,
+        args.time.ceil() as u64,
+        "{spinner} [{elapsed_precise}] probe",
+    );
     let result = render::probe(
         &scene,
         &settings,
@@ -284,7 +296,9 @@ pub fn probe(args: ProbeArgs) -> Result<(), String> {
         Budget::Seconds(args.time),
         args.samples.max(1),
         &stop,
-    )?;
+    );
+    bar.finish();
+    let result = result?;
     println!(
         "{}",
         serde_json::to_string_pretty(&result).map_err(|e| e.to_string())?

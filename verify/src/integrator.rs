@@ -166,6 +166,24 @@ impl Settings {
     }
 }
 
+/// One pass's image and counters.
+#[derive(Clone, Debug)]
+pub struct PassImage {
+    /// Linear RGB, row-major; black where the pass was stopped before the pixel.
+    pub image: Vec<DVec3>,
+    /// The pass's counters.
+    pub stats: PassStats,
+    /// Pixels rendered: all of them unless the stop flag was raised during the pass.
+    pub rendered: usize,
+}
+
+impl PassImage {
+    /// Whether every pixel was rendered.
+    pub fn is_complete(&self) -> bool {
+        self.rendered == self.image.len()
+    }
+}
+
 /// Counters of one pass.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct PassStats {
@@ -374,8 +392,10 @@ impl<'a> Pass<'a> {
     }
 
     /// Renders the image (linear RGB, row-major, one jittered sample per pixel, tiles or
-    /// rows in parallel). `None` if `stop` was raised before the pass finished.
-    pub fn render(&self, stop: &AtomicBool) -> Option<(Vec<DVec3>, PassStats)> {
+    /// rows in parallel). Where `stop` is raised during the pass, the tiles (or rows)
+    /// already begun are finished and the rest stay black: [`PassImage::rendered`]
+    /// counts the pixels rendered.
+    pub fn render(&self, stop: &AtomicBool) -> PassImage {
         let t1 = std::time::Instant::now();
         let (scene, settings) = (self.scene, &self.settings);
         let cam = scene.camera;
@@ -392,19 +412,23 @@ impl<'a> Pass<'a> {
             }
             _ => (false, 0),
         };
-        let image = match (grids, scene.medium) {
-            (true, Some(m)) => self.render_tiles(&m, camera_inside, stop)?,
-            _ => self.render_rows(camera_inside, stop)?,
+        let (image, rendered) = match (grids, scene.medium) {
+            (true, Some(m)) => self.render_tiles(&m, camera_inside, stop),
+            _ => self.render_rows(camera_inside, stop),
         };
         let mut stats = self.stats();
         stats.grids_over_cap = grids_over_cap;
         stats.render_seconds = t1.elapsed().as_secs_f64();
-        Some((image, stats))
+        PassImage {
+            image,
+            stats,
+            rendered,
+        }
     }
 
     /// The image row by row, each pixel on its own (`pt`, a scene without a medium, or
     /// a camera without a projection): its primitives, if any, through the BVHs.
-    fn render_rows(&self, camera_inside: bool, stop: &AtomicBool) -> Option<Vec<DVec3>> {
+    fn render_rows(&self, camera_inside: bool, stop: &AtomicBool) -> (Vec<DVec3>, usize) {
         let (scene, settings) = (self.scene, &self.settings);
         let cam = scene.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
@@ -437,10 +461,17 @@ impl<'a> Pass<'a> {
             })
             .collect();
         let mut image = Vec::with_capacity(w * h);
+        let mut rendered = 0;
         for row in rows {
-            image.extend(row?);
+            match row {
+                Some(row) => {
+                    rendered += row.len();
+                    image.extend(row);
+                }
+                None => image.resize(image.len() + w, DVec3::ZERO),
+            }
         }
-        Some(image)
+        (image, rendered)
     }
 
     /// The image tile by tile: the camera segments of a tile's pixels are queried
@@ -453,7 +484,7 @@ impl<'a> Pass<'a> {
         m: &crate::scene::Medium,
         camera_inside: bool,
         stop: &AtomicBool,
-    ) -> Option<Vec<DVec3>> {
+    ) -> (Vec<DVec3>, usize) {
         match m.hg() {
             Some(hg) => self.render_tiles_in(&Media::new(m, hg), camera_inside, stop),
             None => self.render_tiles_in(&Media::new(m, Isotropic), camera_inside, stop),
@@ -465,7 +496,7 @@ impl<'a> Pass<'a> {
         medium: &Media<P>,
         camera_inside: bool,
         stop: &AtomicBool,
-    ) -> Option<Vec<DVec3>> {
+    ) -> (Vec<DVec3>, usize) {
         let (scene, settings) = (self.scene, &self.settings);
         let cam = scene.camera;
         let (w, h) = (cam.width as usize, cam.height as usize);
@@ -551,12 +582,14 @@ impl<'a> Pass<'a> {
             })
             .collect();
         let mut image = vec![DVec3::ZERO; w * h];
-        for tile in tiles {
-            for (i, l) in tile? {
+        let mut rendered = 0;
+        for tile in tiles.into_iter().flatten() {
+            rendered += tile.len();
+            for (i, l) in tile {
                 image[i] = l;
             }
         }
-        Some(image)
+        (image, rendered)
     }
 
     /// The generator of pixel `(x, y)` in this pass.

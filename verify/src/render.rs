@@ -76,8 +76,13 @@ pub struct Summary {
     pub budget: Budget,
     /// Passes completed.
     pub passes: u64,
-    /// Whether the render was interrupted (what is written is the completed passes).
+    /// Whether the render was interrupted. What is written is the completed passes, or,
+    /// where the first pass was stopped, the pixels it rendered ([`Self::partial_pass`]).
     pub interrupted: bool,
+    /// Where the render was stopped during its first pass: the pixels that pass
+    /// rendered, out of all (the others are black). A pass stopped after others were
+    /// completed is dropped instead, so that every pixel has the same passes.
+    pub partial_pass: Option<[u64; 2]>,
     /// Wall-clock seconds.
     pub seconds: f64,
     /// Threads used.
@@ -177,6 +182,8 @@ pub fn render_observed(
     // The time at the end of the last pass: what the observer saw is what ends the
     // render, so an observer waiting for the budget's last second is always called.
     let mut elapsed = 0.0;
+    // A first pass stopped part-way: what it rendered is written if nothing else is.
+    let mut partial = None;
     loop {
         let done = match options.budget {
             Budget::Passes(k) => passes >= k,
@@ -191,9 +198,14 @@ pub fn render_observed(
             return Err(primitive_budget_message(total, options.max_primitives));
         }
         last_radius = pass.radius();
-        let Some((image, stats)) = pass.render(stop) else {
+        let out = pass.render(stop);
+        if !out.is_complete() {
+            if passes == 0 && out.rendered > 0 {
+                partial = Some(out);
+            }
             break;
-        };
+        }
+        let (image, stats) = (out.image, out.stats);
         for ((s, q), p) in sum.iter_mut().zip(sum_sq.iter_mut()).zip(&image) {
             *s += *p;
             *q += *p * *p;
@@ -226,18 +238,30 @@ pub fn render_observed(
             break;
         }
     }
-    bar.finish_and_clear();
-    if passes == 0 {
-        return Err("interrupted before the first pass completed: nothing to write".into());
-    }
-    let k = passes as f64;
-    let done = Progress {
-        passes,
-        seconds: elapsed,
-        sum: &sum,
-        sum_sq: &sum_sq,
+    bar.finish();
+    let partial_pass = partial.as_ref().map(|p| [p.rendered as u64, n as u64]);
+    let (mean, variance) = match partial {
+        Some(p) => {
+            accumulate(&mut totals, &p.stats);
+            (p.image, vec![DVec3::ZERO; n])
+        }
+        None if passes == 0 => {
+            return Err(
+                "interrupted before the first pass rendered a pixel: nothing to write".into(),
+            );
+        }
+        None => {
+            let done = Progress {
+                passes,
+                seconds: elapsed,
+                sum: &sum,
+                sum_sq: &sum_sq,
+            };
+            (done.mean(), done.variance_of_mean())
+        }
     };
-    let (mean, variance) = (done.mean(), done.variance_of_mean());
+    // The per-pass counts of a partial first pass are its own.
+    let k = passes.max(1) as f64;
     let seconds = start.elapsed().as_secs_f64();
     let planes_built = totals.trace.planes_and_volumes
         + totals.trace.plane_fallbacks
@@ -259,6 +283,7 @@ pub fn render_observed(
         budget: options.budget,
         passes,
         interrupted: stop.load(Ordering::Relaxed),
+        partial_pass,
         seconds,
         threads: rayon::current_num_threads(),
         resolution: [cam.width, cam.height],
@@ -339,18 +364,85 @@ fn accumulate(t: &mut PassStats, s: &PassStats) {
     t.render_seconds += s.render_seconds;
 }
 
-fn progress(options: &RenderOptions) -> indicatif::ProgressBar {
-    if options.quiet {
-        return indicatif::ProgressBar::hidden();
+/// A progress bar that appears only once its task has run for a second (never with
+/// `quiet`), and then ticks on its own, so a long pass shows that it is alive. It
+/// dereferences to the [`indicatif::ProgressBar`] it draws.
+pub struct DelayedBar {
+    bar: indicatif::ProgressBar,
+    /// Dropped to tell the thread that would reveal the bar that the task has ended.
+    done: Option<std::sync::mpsc::Sender<()>>,
+    reveal: Option<std::thread::JoinHandle<()>>,
+}
+
+impl DelayedBar {
+    /// A bar of `len` steps drawn with `template` (indicatif's syntax).
+    pub fn new(quiet: bool, len: u64, template: &str) -> Self {
+        use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+        use std::time::Duration;
+        let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+        bar.set_style(
+            ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        if quiet {
+            return Self {
+                bar,
+                done: None,
+                reveal: None,
+            };
+        }
+        let (done, ended) = std::sync::mpsc::channel::<()>();
+        let shown = bar.clone();
+        let reveal = std::thread::spawn(move || {
+            // A timeout means the task is still running; a dropped sender, that it ended.
+            if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                ended.recv_timeout(Duration::from_secs(1))
+            {
+                shown.set_draw_target(ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(Duration::from_millis(200));
+            }
+        });
+        Self {
+            bar,
+            done: Some(done),
+            reveal: Some(reveal),
+        }
     }
-    let bar = indicatif::ProgressBar::new(100);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:40} {percent}%",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar
+
+    /// Ends the bar and clears it from the terminal.
+    pub fn finish(mut self) {
+        self.stop_reveal();
+        self.bar.finish_and_clear();
+    }
+
+    fn stop_reveal(&mut self) {
+        drop(self.done.take());
+        if let Some(thread) = self.reveal.take() {
+            // The thread only waits and sets the draw target: it cannot panic.
+            let _ = thread.join();
+        }
+    }
+}
+
+impl Drop for DelayedBar {
+    fn drop(&mut self) {
+        self.stop_reveal();
+    }
+}
+
+impl std::ops::Deref for DelayedBar {
+    type Target = indicatif::ProgressBar;
+
+    fn deref(&self) -> &Self::Target {
+        &self.bar
+    }
+}
+
+fn progress(options: &RenderOptions) -> DelayedBar {
+    DelayedBar::new(
+        options.quiet,
+        100,
+        "{spinner} [{elapsed_precise}] {bar:40} {percent}%",
+    )
 }
 
 /// CPU seconds of this process so far, user and system, from `/proc/self/stat` (fields

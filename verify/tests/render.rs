@@ -222,7 +222,7 @@ fn planes_agree_with_pt(f: Fenced) {
     let stop = AtomicBool::new(false);
     let bits = |e: Estimator| -> Vec<[u64; 3]> {
         let s = settings(e, PHOTONS, UNBLURRED_BEAM_RADIUS, (2, 2), 102);
-        let (img, _) = Pass::new(&scene, &s, 0).render(&stop).expect("renders");
+        let img = Pass::new(&scene, &s, 0).render(&stop).image;
         img.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
     };
     let qb0d_bits = bits(Qb0d);
@@ -572,8 +572,9 @@ fn a_pass_does_not_depend_on_the_thread_count() {
             pool.install(|| {
                 let pass = Pass::new(&scene, &s, 3);
                 let counts = pass.primitive_counts();
-                let (image, stats) = pass.render(&AtomicBool::new(false)).expect("renders");
-                (image, counts, stats.segments, stats.evaluations)
+                let out = pass.render(&AtomicBool::new(false));
+                assert!(out.is_complete(), "the whole pass renders");
+                (out.image, counts, out.stats.segments, out.stats.evaluations)
             })
         };
         let (one, two) = (run(1), run(2));
@@ -617,7 +618,7 @@ fn a_camera_at_minus_zero_renders_as_at_plus_zero() {
         let mut scene = scene("cornell-fog", 16);
         scene.camera.position.x = x;
         let pass = Pass::new(&scene, &s, 0);
-        pass.render(&AtomicBool::new(false)).expect("renders").0
+        pass.render(&AtomicBool::new(false)).image
     };
     let (plus, minus) = (run(0.0), run(-0.0));
     assert!(plus.iter().any(|p| *p != DVec3::ZERO), "a black image");

@@ -216,9 +216,7 @@ fn pass_stats(
     let stop = AtomicBool::new(false);
     let mut per_value: Vec<Vec<f64>> = Vec::new();
     for p in first..first + passes {
-        let (image, _) = Pass::new(scene, settings, p)
-            .render(&stop)
-            .expect("not stopped");
+        let image = Pass::new(scene, settings, p).render(&stop).image;
         let values = statistic(&image);
         per_value.resize_with(values.len(), || Vec::with_capacity(passes as usize));
         for (all, v) in per_value.iter_mut().zip(values) {
