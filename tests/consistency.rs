@@ -1789,3 +1789,66 @@ fn camera_weight_infinite_is_refused() {
     let seen = pp3d(&fog, &photon, &seg, (s, 1.0), Kernel::Box, 0.1).expect("inside the kernel");
     assert!(seen.value > 0.0);
 }
+
+/// The Jacobians and edges of primitives with edges near the ends of the accepted
+/// range (1e-150 and 1e150), and the refusal of edges whose squares leave the normal
+/// range (1e-160, 1e160), where the queries' lengths `√(v·v)` would be wrong (a 1e-160
+/// edge gave the volume Jacobian 6e-6 off, a 1e-163 one ∞ and `vp0d` 0). Route:
+/// `|det[w_a, w_b, w_d]|` and `|w_a × w_b|` do not depend on the edges' lengths, so each
+/// must equal that of the same primitive with unit edges, and each edge's length is the
+/// one given (both to a few ulp).
+#[test]
+fn jacobians_and_edges_hold_at_extreme_edge_scales() {
+    let (wa, wb, wd) = (
+        DVec3::new(0.6, 0.8, 0.0),
+        DVec3::new(-0.28, 0.96, 0.0),
+        DVec3::new(0.0, 0.6, 0.8),
+    );
+    let volume = |[la, lb, ld]: [f64; 3]| {
+        PhotonVolume::new(
+            DVec3::new(0.1, -0.2, 0.3),
+            Edge::short(wa, la),
+            Edge::short(wb, lb),
+            Edge::short(wd, ld),
+            1.0,
+        )
+    };
+    let plane = |la: f64, lb: f64| {
+        PhotonPlane::new(DVec3::ZERO, Edge::short(wa, la), Edge::short(wb, lb), 1.0)
+    };
+    let unit = volume([1.0; 3]).expect("a unit volume").jacobian();
+    let close = |got: f64, want: f64| (got - want).abs() <= 8.0 * f64::EPSILON * want;
+    for scale in [1e-150_f64, 1e150] {
+        for lengths in [
+            [scale, 1.0, 1.0],
+            [1.0, scale, 1.0],
+            [1.0, 1.0, scale],
+            [scale, scale, 1.0],
+        ] {
+            let v = volume(lengths).unwrap_or_else(|| panic!("a volume of edges {lengths:?}"));
+            let j = v.jacobian();
+            assert!(close(j, unit), "{lengths:?}: jacobian {j:e}, unit {unit:e}");
+            for (edge, want) in v.edges().iter().zip(lengths) {
+                assert!(close(edge.length, want), "{lengths:?}: edge {edge:?}");
+            }
+        }
+        let p = plane(scale, 1.0).expect("a plane");
+        let (a, b) = (p.edge_a(), p.edge_b());
+        assert!(
+            close(a.length, scale) && close(b.length, 1.0),
+            "{a:?} {b:?}"
+        );
+        assert!((a.dir - wa).length() <= 4.0 * f64::EPSILON, "{a:?}");
+    }
+    for scale in [1e-160_f64, 1e-163, 1e160] {
+        assert!(
+            plane(scale, 1.0).is_none() && plane(1.0, scale).is_none(),
+            "plane {scale:e}"
+        );
+        for i in 0..3 {
+            let mut lengths = [1.0; 3];
+            lengths[i] = scale;
+            assert!(volume(lengths).is_none(), "volume {lengths:?}");
+        }
+    }
+}

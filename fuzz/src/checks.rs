@@ -2727,15 +2727,10 @@ impl PlaneEstInput {
 impl PlaneEstCase {
     fn plane(&self) -> Option<PhotonPlane> {
         let plane = PhotonPlane::new(self.p, self.a, self.b, self.weight);
-        let edge_ok = |e: &Edge| {
-            e.dir.is_finite()
-                && (e.dir.length_squared() - 1.0).abs() <= 1e-9
-                && e.length >= 0.0
-                && e.length.is_finite()
-                && e.decay.is_finite()
-        };
-        let valid =
-            edge_ok(&self.a) && edge_ok(&self.b) && self.weight >= 0.0 && self.weight.is_finite();
+        let valid = primitive_edge_ok(&self.a)
+            && primitive_edge_ok(&self.b)
+            && self.weight >= 0.0
+            && self.weight.is_finite();
         if !valid {
             assert!(
                 plane.is_none(),
@@ -2769,6 +2764,18 @@ impl PlaneEstCase {
         );
         plane
     }
+}
+
+/// The edge contract of `PhotonPlane::new` and `PhotonVolume::new`, written out here
+/// rather than taken from the crate: a finite unit direction (to 1e-9), a finite decay,
+/// and a non-negative length whose square is a normal number (about 1.5e-154 to
+/// 1.3e154; 0 is refused too, as a degenerate primitive would be).
+fn primitive_edge_ok(e: &Edge) -> bool {
+    e.dir.is_finite()
+        && (e.dir.length_squared() - 1.0).abs() <= 1e-9
+        && e.decay.is_finite()
+        && e.length >= 0.0
+        && (f64::MIN_POSITIVE..=f64::MAX).contains(&(e.length * e.length))
 }
 
 /// The shadow-ray queries an estimator made.
@@ -3287,15 +3294,8 @@ pub fn check_vb(case: &VolumeEstCase) {
         return;
     };
     let vol = PhotonVolume::new(case.p, case.e[0], case.e[1], case.e[2], case.weight);
-    let edge_ok = |e: &Edge| {
-        e.dir.is_finite()
-            && (e.dir.length_squared() - 1.0).abs() <= 1e-9
-            && e.length >= 0.0
-            && e.length.is_finite()
-            && e.decay.is_finite()
-    };
     let v = case.e.map(|e| e.dir * e.length);
-    if !(case.e.iter().all(edge_ok) && case.weight >= 0.0 && case.weight.is_finite()) {
+    if !(case.e.iter().all(primitive_edge_ok) && case.weight >= 0.0 && case.weight.is_finite()) {
         assert!(
             vol.is_none(),
             "PhotonVolume::new accepted invalid input\n{case:?}"

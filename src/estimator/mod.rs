@@ -191,6 +191,15 @@ impl Edge {
             && self.decay.is_finite()
     }
 
+    /// Whether the edge's length has a normal square (about 1.5e-154 to 1.3e154), so
+    /// that the lengths a plane or volume takes of its edge vectors, `√(v·v)`, are
+    /// exact to an ulp or two.
+    #[inline]
+    #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
+    pub(crate) fn has_normal_square(&self) -> bool {
+        crate::math::is_normal_square(self.length * self.length)
+    }
+
     /// The edge along `v` whose whole optical depth is `depth`: direction `v/|v|`,
     /// length `|v|`, decay `depth/|v|`.
     #[inline]

@@ -116,7 +116,9 @@ impl PhotonPlane {
     /// `None` for non-finite input, non-unit directions (beyond 1e-9), a negative
     /// weight, or a degenerate parallelogram: an edge of zero length or edges parallel
     /// to within 1e-12 rad ([`Parallelogram::new`]). A renderer falls back to the
-    /// beam along `a` for such a sample. `None` also where `Φ / |w_a × w_b|` (stored:
+    /// beam along `a` for such a sample. `None` for an edge shorter than about 1.5e-154
+    /// or longer than 1.3e154, whose square leaves the normal range: the queries take
+    /// the edges' lengths from their squares. `None` also where `Φ / |w_a × w_b|` (stored:
     /// both estimators multiply by it) overflows, for `Φ` above about 1e296: no query
     /// of such a plane could return a finite value.
     #[must_use]
@@ -142,7 +144,9 @@ impl PhotonPlane<ShortEdges> {
 
 impl<D: EdgeDepths> PhotonPlane<D> {
     fn build(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
-        if !(a.is_valid() && b.is_valid() && weight >= 0.0 && weight.is_finite()) {
+        let edges_ok =
+            a.is_valid() && b.is_valid() && a.has_normal_square() && b.has_normal_square();
+        if !(edges_ok && weight >= 0.0 && weight.is_finite()) {
             return None;
         }
         let depth = D::from_depths([a.decay * a.length, b.decay * b.length])?;
@@ -166,13 +170,13 @@ impl<D: EdgeDepths> PhotonPlane<D> {
         &self.frame
     }
 
-    /// The first edge (direction and length recovered from the edge vector, to an ulp).
+    /// The first edge (direction and length recovered from the edge vector).
     ///
     /// # Numerics
     ///
-    /// The vector is rebuilt from the frame, its length taken from its own square: to a
-    /// few ulp for lengths from about 1.5e-154 to 1.3e154. Beyond (`new` accepts them) the
-    /// length is inexact, 0 (direction and decay then NaN or ∞) or ∞ (direction 0).
+    /// The vector is rebuilt from the frame (a rounding per component) and its length
+    /// taken from its own square, which [`new`](PhotonPlane::new) keeps in the normal
+    /// range: to a few ulp.
     #[inline]
     #[must_use]
     pub fn edge_a(&self) -> Edge {
@@ -183,8 +187,7 @@ impl<D: EdgeDepths> PhotonPlane<D> {
     ///
     /// # Numerics
     ///
-    /// As [`edge_a`](Self::edge_a): to a few ulp for lengths from about 1.5e-154 to
-    /// 1.3e154; beyond, the length is inexact, 0 or ∞ (its square leaves the normal range).
+    /// As [`edge_a`](Self::edge_a): to a few ulp.
     #[inline]
     #[must_use]
     pub fn edge_b(&self) -> Edge {

@@ -35,11 +35,14 @@ impl PhotonVolume {
     /// `None` for non-finite input, non-unit directions (beyond 1e-9), a negative
     /// weight, or a degenerate parallelepiped: an edge of zero length or
     /// `|det[w_a, w_b, w_d]| ≤ 1e-12` ([`Parallelepiped::new`]). A renderer falls back
-    /// to the plane spanned by `a`, `b` for such a sample.
+    /// to the plane spanned by `a`, `b` for such a sample. `None` also for an edge
+    /// shorter than about 1.5e-154 or longer than 1.3e154, whose square leaves the
+    /// normal range: the queries take the edges' lengths from their squares.
     #[must_use]
     pub fn new(origin: DVec3, a: Edge, b: Edge, d: Edge, weight: f64) -> Option<Self> {
         let edges = [a, b, d];
-        if !(edges.iter().all(Edge::is_valid) && weight >= 0.0 && weight.is_finite()) {
+        let edges_ok = edges.iter().all(|e| e.is_valid() && e.has_normal_square());
+        if !(edges_ok && weight >= 0.0 && weight.is_finite()) {
             return None;
         }
         let frame = Parallelepiped::new(origin, a.vector(), b.vector(), d.vector())?;
@@ -58,7 +61,7 @@ impl PhotonVolume {
     }
 
     /// The edges `[a, b, d]` (directions and lengths recovered from the edge vectors,
-    /// to an ulp).
+    /// to a few ulp: [`new`](Self::new) keeps their squares in the normal range).
     #[inline]
     #[must_use]
     pub fn edges(&self) -> [Edge; 3] {
@@ -78,10 +81,9 @@ impl PhotonVolume {
     ///
     /// # Numerics
     ///
-    /// Each length from its own square: a few ulp for edges from about 1.5e-154 to
-    /// 1.3e154. Beyond (`new` accepts them) a square leaves the normal range and the
-    /// Jacobian is inexact (an edge of 1e-160: 6e-6 relative), ∞ (below about 2e-162)
-    /// or 0 (above 1.3e154).
+    /// A few ulp: each length from its own square, which [`new`](Self::new) keeps in the
+    /// normal range, and the lengths divided out after a product of two (not of their
+    /// squares, which can leave the range for edges of 1e-136 beside 1e2).
     #[inline]
     #[must_use]
     pub fn jacobian(&self) -> f64 {
