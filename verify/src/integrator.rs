@@ -193,6 +193,9 @@ pub struct PassStats {
     pub segments: u64,
     /// Primitive–segment kernel evaluations.
     pub evaluations: u64,
+    /// Those that returned a contribution (a non-empty chord, a crossing, a point
+    /// inside the kernel), occluded or not.
+    pub contributions: u64,
     /// Shadow rays traced for plane and volume samples.
     pub shadow_rays: u64,
     /// Visibility queries answered without a ray (primitive touching no geometry).
@@ -618,6 +621,7 @@ impl<'a> Pass<'a> {
 struct Counters {
     segments: AtomicU64,
     evaluations: AtomicU64,
+    contributions: AtomicU64,
     shadow_rays: AtomicU64,
     skipped: AtomicU64,
 }
@@ -627,6 +631,7 @@ impl Counters {
         PassStats {
             segments: self.segments.load(Ordering::Relaxed),
             evaluations: self.evaluations.load(Ordering::Relaxed),
+            contributions: self.contributions.load(Ordering::Relaxed),
             shadow_rays: self.shadow_rays.load(Ordering::Relaxed),
             shadow_rays_skipped: self.skipped.load(Ordering::Relaxed),
             ..PassStats::default()
@@ -952,7 +957,7 @@ fn volume<P: Phase + Send + Sync>(
         }
         return;
     };
-    let mut evals = 0u64;
+    let (mut evals, mut hits) = (0u64, 0u64);
     let mut rays = 0u64;
     let mut skipped = 0u64;
     let sampling = if settings.control_variate {
@@ -965,6 +970,7 @@ fn volume<P: Phase + Send + Sync>(
     prims.beams.for_each_candidate_batch(tile, segs, |_, b, k| {
         evals += 1;
         if let Some(c) = bb1d(media.of(b.channel), &b.prim, &segs[k], kernel, r) {
+            hits += 1;
             out[k] += b.power() * c.value;
         }
     });
@@ -978,6 +984,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(p.channel)]);
                         let medium = media.of(p.channel);
                         if let Some(c) = pp3d(medium, &p.prim, seg, camera, kernel, r) {
+                            hits += 1;
                             out[k] += p.power() * c.value;
                         }
                     });
@@ -997,6 +1004,7 @@ fn volume<P: Phase + Send + Sync>(
                         pb3d(medium, &p.prim, &segs[k], r)
                     };
                     if let Some(c) = c {
+                        hits += 1;
                         out[k] += p.power() * c.value;
                     }
                 });
@@ -1037,6 +1045,7 @@ fn volume<P: Phase + Send + Sync>(
                 };
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
+                    hits += 1;
                     out[k] += *chroma * c.value;
                 }
             },
@@ -1052,6 +1061,7 @@ fn volume<P: Phase + Send + Sync>(
                 let u = [rngs[batch.pixel[k]].uniform()];
                 let medium = media.of(v.channel);
                 if let Some(c) = vb(medium, &v.prim, &segs[k], &u, sampling, visible) {
+                    hits += 1;
                     out[k] += v.power() * c.value;
                 }
             }),
@@ -1066,6 +1076,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(v.channel)]);
                         let medium = media.of(v.channel);
                         if let Some(c) = vp0d(medium, &v.prim, seg, camera, visible) {
+                            hits += 1;
                             out[k] += v.power() * c.value;
                         }
                     });
@@ -1075,6 +1086,7 @@ fn volume<P: Phase + Send + Sync>(
         _ => {}
     }
     counters.evaluations.fetch_add(evals, Ordering::Relaxed);
+    counters.contributions.fetch_add(hits, Ordering::Relaxed);
     counters.shadow_rays.fetch_add(rays, Ordering::Relaxed);
     counters.skipped.fetch_add(skipped, Ordering::Relaxed);
 }

@@ -79,6 +79,11 @@ pub struct Summary {
     /// Whether the render was interrupted. What is written is the completed passes, or,
     /// where the first pass was stopped, the pixels it rendered ([`Self::partial_pass`]).
     pub interrupted: bool,
+    /// Photon-primitive contributions formed with the isotropic phase function's
+    /// constant `1/4π`, folded in at compile time, instead of a phase evaluation: all of
+    /// them ([`PassStats::contributions`]) in an isotropic medium, none under
+    /// Henyey–Greenstein.
+    pub phase_evaluations_skipped: u64,
     /// Where the render was stopped during its first pass: the pixels that pass
     /// rendered, out of all (the others are black). A pass stopped after others were
     /// completed is dropped instead, so that every pixel has the same passes.
@@ -284,6 +289,10 @@ pub fn render_observed(
         passes,
         interrupted: stop.load(Ordering::Relaxed),
         partial_pass,
+        phase_evaluations_skipped: match scene.medium {
+            Some(m) if m.hg().is_none() => totals.contributions,
+            _ => 0,
+        },
         seconds,
         threads: rayon::current_num_threads(),
         resolution: [cam.width, cam.height],
@@ -307,7 +316,10 @@ pub fn render_observed(
         } else {
             0.0
         },
-        cpu_seconds: cpu_seconds().zip(cpu_before).map(|(now, then)| now - then),
+        // Whole ticks of 1/100 s, so the difference is rounded to them.
+        cpu_seconds: cpu_seconds()
+            .zip(cpu_before)
+            .map(|(now, then)| ((now - then) * 100.0).round() / 100.0),
         exp_ns: [exp_before, exp_ns()],
     };
     Ok(Rendered {
@@ -354,6 +366,7 @@ fn accumulate(t: &mut PassStats, s: &PassStats) {
     t.trace.add(&s.trace);
     t.segments += s.segments;
     t.evaluations += s.evaluations;
+    t.contributions += s.contributions;
     t.shadow_rays += s.shadow_rays;
     t.shadow_rays_skipped += s.shadow_rays_skipped;
     for (a, b) in t.primitives.iter_mut().zip(s.primitives) {
