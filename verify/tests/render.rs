@@ -691,15 +691,15 @@ fn a_typo_in_a_key_names_file_line_and_field() {
 
 #[test]
 fn a_typo_in_a_shape_key_names_file_line_and_field() {
-    // Shapes are parsed through a flattened geometry table: the error is placed at the
-    // table (line 18), not at the key (line 24); either names the place well enough.
+    // Shapes are parsed through a flattened geometry table, whose error toml places at
+    // the table (line 18); the loader narrows it to the key's own line, 24.
     let path = scratch("scenes").join("shape-typo.toml");
     let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[shape]]\nname = \"floor\"\ntype = \"quad\"\norigin = [0.0, -1.0, 0.0]\n\
            edge_a = [0.0, 0.0, 1.0]\nedge_b = [1.0, 0.0, 0.0]\nalbdo = [0.5, 0.5, 0.5]\n";
     assert_eq!(text.lines().nth(23), Some("albdo = [0.5, 0.5, 0.5]"));
     let (msg, line) = refusal(&path, &text);
-    assert!(line.is_some_and(|l| (18..=24).contains(&l)), "{msg}");
+    assert_eq!(line, Some(24), "{msg}");
     assert!(msg.contains("albdo"), "{msg}");
 }
 
@@ -738,15 +738,53 @@ fn every_built_in_scene_loads() {
 
 #[test]
 fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
-    // The light's table starts at line 18; the key is at line 22.
+    // The light's table starts at line 18; the key is at line 22, where the message
+    // must point (the light's keys keep no spans: the loader finds the key in it).
     let path = scratch("scenes").join("spot-cone.toml");
     let text = scene_text(GOOD_CAMERA, GOOD_MEDIUM)
         + "\n[[light]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\ndirection = [0.0, -1.0, 0.0]\n\
            cone_angle = 120.0\nintensity = [1.0, 1.0, 1.0]\n";
     assert_eq!(text.lines().nth(21), Some("cone_angle = 120.0"));
     let (msg, line) = refusal(&path, &text);
-    assert!(line.is_some_and(|l| (18..=22).contains(&l)), "{msg}");
+    assert_eq!(line, Some(22), "{msg}");
     assert!(msg.contains("cone_angle") && msg.contains("120"), "{msg}");
+}
+
+/// Errors found after parsing, in tables whose keys keep no spans, name the key's line:
+/// a sphere's radius (the shapes' flattened geometry; the shape found by its name) and
+/// a spot light's zero direction (the third light, found by its index).
+#[test]
+fn checks_after_parsing_name_the_keys_line() {
+    let light =
+        "\n[[light]]\ntype = \"point\"\nposition = [0.0, 1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n";
+    let cases = [
+        (
+            "radius.toml",
+            scene_text(GOOD_CAMERA, GOOD_MEDIUM)
+                + "\n[[shape]]\nname = \"ball\"\ntype = \"sphere\"\ncentre = [0.0, 0.0, 2.0]\nradius = -0.5\n",
+            "radius = -0.5",
+            "ball.radius",
+        ),
+        (
+            "direction.toml",
+            scene_text(GOOD_CAMERA, GOOD_MEDIUM)
+                + light
+                + "\n[[light]]\ntype = \"spot\"\nposition = [0.0, 1.0, 0.0]\ndirection = [0.0, 0.0, 0.0]\n\
+                   cone_angle = 30.0\nintensity = [1.0, 1.0, 1.0]\n",
+            "direction = [0.0, 0.0, 0.0]",
+            "light[2].direction",
+        ),
+    ];
+    for (name, text, key_line, field) in cases {
+        let want = text
+            .lines()
+            .position(|l| l == key_line)
+            .expect("the key's line")
+            + 1;
+        let (msg, line) = refusal(&scratch("scenes").join(name), &text);
+        assert_eq!(line, Some(want), "{name}: {msg}");
+        assert!(msg.contains(field), "{name}: {msg}");
+    }
 }
 
 #[test]

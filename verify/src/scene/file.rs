@@ -207,7 +207,15 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 /// Parses scene text; `file` names it in errors.
 pub fn parse(text: &str, file: &str) -> Result<SceneFile, SceneError> {
     toml::from_str::<SceneFile>(text).map_err(|e| {
-        let position = e.span().map(|s| line_col(text, s.start));
+        // An unknown key inside a flattened or tagged table is reported at the table's
+        // header: look the key up in that table.
+        let at = e.span().map(|s| {
+            let unknown = e.message().strip_prefix("unknown field `");
+            let key = unknown.and_then(|rest| rest.split('`').next());
+            key.and_then(|k| key_in_table(text, s.start, k))
+                .unwrap_or(s.start)
+        });
+        let position = at.map(|o| line_col(text, o));
         // toml's message names the key path; keep only its first line (the rest repeats
         // the source excerpt we summarise as line:column).
         let message = e
@@ -216,7 +224,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneFile, SceneError> {
             .next()
             .unwrap_or("invalid scene")
             .to_string();
-        let field = e.span().and_then(|s| field_at(text, s.start));
+        let field = at.and_then(|o| field_at(text, o));
         SceneError {
             file: file.to_string(),
             position,
@@ -249,7 +257,8 @@ fn field_at(text: &str, offset: usize) -> Option<String> {
     })
 }
 
-/// Error helper for a field with a span.
+/// Error helper for a field with a span. A span that is a whole table (a light: its
+/// keys keep no spans of their own) is narrowed to the field's key in it.
 pub fn field_error<T>(
     text: &str,
     file: &str,
@@ -257,12 +266,84 @@ pub fn field_error<T>(
     spanned: &Spanned<T>,
     message: impl Into<String>,
 ) -> SceneError {
+    let start = spanned.span().start;
+    let key = field.rsplit('.').next().unwrap_or(field);
+    let at = key_in_table(text, start, key).unwrap_or(start);
     SceneError {
         file: file.to_string(),
-        position: Some(line_col(text, spanned.span().start)),
+        position: Some(line_col(text, at)),
         field: Some(field.to_string()),
         message: message.into(),
     }
+}
+
+/// Gives an error that names a field but no place (its table kept no spans: the
+/// shapes' flattened geometry, lights' keys, checks across fields) the line of that
+/// field in `text`, where the field's name finds it: `camera.look_at`, `light[2].intensity`,
+/// `shape[1].radius` or `NAME.radius` for the shape named `NAME`, else its table's header.
+pub fn place(mut err: SceneError, text: &str) -> SceneError {
+    if err.position.is_none() {
+        let at = err.field.as_deref().and_then(|f| locate(text, f));
+        err.position = at.map(|o| line_col(text, o));
+    }
+    err
+}
+
+/// The byte offset of the line of `field` (see [`place`]) in `text`.
+fn locate(text: &str, field: &str) -> Option<usize> {
+    let (table, key) = field.rsplit_once('.').unwrap_or((field, ""));
+    let header = match table.split_once('[') {
+        Some((array, index)) => {
+            let n: usize = index.strip_suffix(']')?.parse().ok()?;
+            headers(text, &format!("[[{array}]]")).nth(n)?
+        }
+        None => headers(text, &format!("[{table}]"))
+            .next()
+            // A shape named by its `name`.
+            .or_else(|| {
+                let named = format!("\"{table}\"");
+                headers(text, "[[shape]]").find(|&h| {
+                    key_in_table(text, h, "name")
+                        .and_then(|o| text[o..].lines().next())
+                        .and_then(|l| l.split_once('='))
+                        .is_some_and(|(_, v)| v.trim() == named)
+                })
+            })?,
+    };
+    Some(key_in_table(text, header, key).unwrap_or(header))
+}
+
+/// The byte offsets of the lines that are exactly `header` (trimmed).
+fn headers<'a>(text: &'a str, header: &'a str) -> impl Iterator<Item = usize> + 'a {
+    line_starts(text).filter(move |&o| text[o..].lines().next().map(str::trim) == Some(header))
+}
+
+/// The byte offset of each line of `text`.
+fn line_starts(text: &str) -> impl Iterator<Item = usize> + '_ {
+    std::iter::once(0).chain(
+        text.match_indices('\n')
+            .map(|(i, _)| i + 1)
+            .filter(move |&i| i < text.len()),
+    )
+}
+
+/// The byte offset of the line `key = …` in the table whose header line holds byte
+/// `table`, up to the next header; `None` if `table` is not on a header line or the
+/// table has no such key.
+fn key_in_table(text: &str, table: usize, key: &str) -> Option<usize> {
+    let start = text[..table.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let mut lines = line_starts(text).skip_while(|&o| o < start);
+    let header = lines.next()?;
+    if !text[header..].trim_start().starts_with('[') {
+        return None;
+    }
+    lines
+        .map(|o| (o, text[o..].lines().next().unwrap_or("").trim()))
+        .take_while(|(_, l)| !l.starts_with('['))
+        .find(|(_, l)| l.split_once('=').is_some_and(|(k, _)| k.trim() == key))
+        .map(|(o, _)| o)
 }
 
 /// Resolves a mesh path relative to the directory of the scene file.

@@ -234,7 +234,7 @@ impl Scene {
     /// anchors relative mesh paths.
     pub fn from_text(text: &str, file: &str, path: Option<&Path>) -> Result<Scene, SceneError> {
         let parsed = file::parse(text, file)?;
-        mesh::build(&parsed, text, file, path)
+        mesh::build(&parsed, text, file, path).map_err(|e| file::place(e, text))
     }
 
     /// Changes the image size, keeping the vertical field of view.
