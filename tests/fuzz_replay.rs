@@ -1464,3 +1464,97 @@ fn qb1d_huge_extinction_with_the_reference_far_into_the_chord() {
         );
     }
 }
+
+/// Fuzz (`qb1d`, session 10; `fuzz/regressions/qb1d/naive-subnormal-throughput-huge-weight`):
+/// a **check** bug. A long edge (`k_b t_b = 5329`) puts the throughput at the naive
+/// sample at `e^{−742}` ≈ 1e-322, subnormal, before the weight (8e21) lifts the value to
+/// 1e-303. The crate and the check each round that subnormal term to its absolute
+/// resolution, 2^-1074 (13.2 resolutions to 13: both 1.6 % below the true value), and
+/// differed by 3e-4 relative; the check now allows that absolute error, which the
+/// crate documents.
+///
+/// Route: the plane coordinates by Cramer's rule (glam's `DMat3` inverse of `[a, b, n̂]`),
+/// the chord where they leave `[0, 1]² × [−r, r]`, and the value
+/// `σ_s²/(4π) · Φ/(2r |w_a × w_b|) · L · e^{−(σ_t s + k_b t_b β(s))}` at `s = s₋ + u L`,
+/// formed as one exponential of the sum of the logarithms, so nothing is subnormal. The
+/// crate's value must agree to 1e-9 plus the subnormal term's resolution times the
+/// factors after it.
+#[test]
+fn qb1d_naive_subnormal_throughput_under_a_huge_weight() {
+    use photon_kernels::control_variate::ChordSampling;
+    use photon_kernels::estimator::{Edge, Medium, PhotonPlane, qb1d};
+    use photon_kernels::phase::Isotropic;
+    let (sigma_s, sigma_a) = (0.188232421875, 4.011028501008291e-301);
+    let medium = Medium::new(sigma_s, sigma_a, Isotropic).unwrap();
+    let h = core::f64::consts::FRAC_1_SQRT_2;
+    let (wa, wb) = (DVec3::new(-h, 0.0, -h), DVec3::new(0.0, -h, -h));
+    let (ta, tb, kb) = (48.0, 73.0, 73.0);
+    let origin = DVec3::new(2.57893475597754e-57, 54.0, 56.0);
+    let weight = 7.997240016705394e21;
+    let plane = PhotonPlane::new(
+        origin,
+        Edge::short(wa, ta),
+        Edge {
+            dir: wb,
+            length: tb,
+            decay: kb,
+        },
+        weight,
+    )
+    .expect("a plane");
+    let o = DVec3::new(31.754264805429422, 85.75426480542941, 87.75426480542941);
+    let w = DVec3::new(
+        -0.5773502691896258,
+        -0.5773502691896258,
+        -0.5773502691896258,
+    );
+    let seg = Segment::new(o, w, 1.4115478515497445e-76, 1.1278055297238748e45).unwrap();
+    let (r, u) = (73.0, 0.2077789306640625);
+    let got = qb1d(
+        &medium,
+        &plane,
+        &seg,
+        r,
+        &[u],
+        ChordSampling::Naive,
+        |_, _, _| true,
+    )
+    .expect("the segment crosses the slab");
+    let (a, b) = (wa * ta, wb * tb);
+    let n = a.cross(b).normalize();
+    let to_local = glam::DMat3::from_cols(a, b, n).inverse();
+    let (c0, rate) = (to_local * (o - origin), to_local * w);
+    let (mut lo, mut hi) = (seg.s_min(), seg.s_max());
+    for ((c, k), (min, max)) in
+        c0.to_array()
+            .into_iter()
+            .zip(rate.to_array())
+            .zip([(0.0, 1.0), (0.0, 1.0), (-r, r)])
+    {
+        let (s0, s1) = ((min - c) / k, (max - c) / k);
+        lo = lo.max(s0.min(s1));
+        hi = hi.min(s0.max(s1));
+    }
+    assert!(lo < hi, "a chord [{lo}, {hi}]");
+    let len = hi - lo;
+    let s = lo + u * len;
+    let exponent = medium.sigma_t() * s + kb * tb * (c0.y + rate.y * s);
+    let ln_factors = (sigma_s * sigma_s / (4.0 * core::f64::consts::PI)).ln() + weight.ln()
+        - (2.0 * r * wa.cross(wb).length()).ln()
+        + len.ln();
+    let want = (ln_factors - exponent).exp();
+    // The term's resolution, 2^-1074, times the factors after it: `L · prefactor` for
+    // its rounding in `exp`, `prefactor` for each of `· L` and `/ N` (as the check
+    // allows). Here the term is 13.2 resolutions and comes out as 13: 1.6 % low.
+    let prefactor = (ln_factors - len.ln()).exp();
+    let subnormal = f64::from_bits(1) * prefactor * (len + 2.0);
+    assert!(
+        exponent > 708.0,
+        "the term is subnormal: exponent {exponent}"
+    );
+    assert!(
+        (got.value - want).abs() <= 1e-9 * want + subnormal,
+        "qb1d {:e}, expected {want:e} (subnormal allowance {subnormal:e})",
+        got.value
+    );
+}

@@ -3191,6 +3191,7 @@ fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
         ChordSampling::Naive => {
             // Naive: Δ/N Σ V_i T(s_i), each term by the independent exponent.
             let n = u.len() as f64;
+            let terms = (0..u.len()).filter(|&i| vis.answer(i)).count() as f64;
             let want: f64 = u
                 .iter()
                 .enumerate()
@@ -3201,9 +3202,15 @@ fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
                 * lr.length()
                 / n;
             let rel = rel + value_rel(e0.abs().max(e1.abs()), 0.0);
+            // Both sides form the terms `T(s_i)` before the prefactor multiplies them
+            // (as the crate documents): a term whose exponent exceeds 708 is subnormal
+            // and rounded to its absolute resolution, 2^-1074, once in `exp` and once
+            // per later product or quotient that stays subnormal (the crate's `Δ ·`
+            // and `/ N`), each then scaled by the factors after it.
+            let subnormal = f64::from_bits(1) * prefactor * (terms + 2.0 + terms * lr.length() / n);
             assert!(
-                value_close(c.value, want, rel),
-                "{name} naive {:?} differs from {want:?} (rel bound {rel:e})\n{case:?}",
+                value_close(c.value, want, rel) || (c.value - want).abs() <= rel * want + subnormal,
+                "{name} naive {:?} differs from {want:?} (rel bound {rel:e}, subnormal {subnormal:e})\n{case:?}",
                 c.value
             );
         }

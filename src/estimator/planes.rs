@@ -353,7 +353,12 @@ pub fn qb0d<P: Phase, D: EdgeDepths>(
 /// `None` if the segment misses the slab, `r` is not positive (or so small, below
 /// 2.8e-309, that `1/2r` overflows), `u` is empty or leaves `[0, 1)`, or the value
 /// overflows. A segment parallel to the plane gets all of its
-/// range inside the slab or none.
+/// range inside the slab or none. The throughput `T Tr` (at a sample, or integrated
+/// over the chord) is formed before the weight and the other factors multiply it:
+/// where it is subnormal (an exponent above about 708), the value carries that
+/// subnormal's absolute error, up to 2^-1074 times those factors and the chord's
+/// length, and can keep few digits (a throughput of 13.2 · 2^-1074 under a weight of
+/// 8e21 came out 1.6 % low; `fuzz/regressions/qb1d`).
 #[inline]
 pub fn qb1d<P: Phase, D: EdgeDepths>(
     medium: &Medium<P>,

@@ -174,7 +174,8 @@ pub fn vp0d<P: Phase>(
 /// # Numerics
 ///
 /// `None` if the segment misses the volume, `u` is empty or leaves `[0, 1)`, or the
-/// value overflows.
+/// value overflows. The throughput is formed before the other factors, as in
+/// [`qb1d`](super::qb1d), with the same absolute error where it is subnormal.
 #[inline]
 pub fn vb<P: Phase>(
     medium: &Medium<P>,
