@@ -193,8 +193,9 @@ pub struct PassStats {
     pub segments: u64,
     /// Primitive–segment kernel evaluations.
     pub evaluations: u64,
-    /// Those that returned a contribution (a non-empty chord, a crossing, a point
-    /// inside the kernel), occluded or not.
+    /// Those that contributed light: a value above 0 (so not a miss, an occluded
+    /// sample or a point outside the kernel). Each of them formed a phase function
+    /// value.
     pub contributions: u64,
     /// Shadow rays traced for plane and volume samples.
     pub shadow_rays: u64,
@@ -970,7 +971,7 @@ fn volume<P: Phase + Send + Sync>(
     prims.beams.for_each_candidate_batch(tile, segs, |_, b, k| {
         evals += 1;
         if let Some(c) = bb1d(media.of(b.channel), &b.prim, &segs[k], kernel, r) {
-            hits += 1;
+            hits += u64::from(c.value > 0.0);
             out[k] += b.power() * c.value;
         }
     });
@@ -984,7 +985,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(p.channel)]);
                         let medium = media.of(p.channel);
                         if let Some(c) = pp3d(medium, &p.prim, seg, camera, kernel, r) {
-                            hits += 1;
+                            hits += u64::from(c.value > 0.0);
                             out[k] += p.power() * c.value;
                         }
                     });
@@ -1004,7 +1005,7 @@ fn volume<P: Phase + Send + Sync>(
                         pb3d(medium, &p.prim, &segs[k], r)
                     };
                     if let Some(c) = c {
-                        hits += 1;
+                        hits += u64::from(c.value > 0.0);
                         out[k] += p.power() * c.value;
                     }
                 });
@@ -1045,7 +1046,7 @@ fn volume<P: Phase + Send + Sync>(
                 };
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
-                    hits += 1;
+                    hits += u64::from(c.value > 0.0);
                     out[k] += *chroma * c.value;
                 }
             },
@@ -1061,7 +1062,7 @@ fn volume<P: Phase + Send + Sync>(
                 let u = [rngs[batch.pixel[k]].uniform()];
                 let medium = media.of(v.channel);
                 if let Some(c) = vb(medium, &v.prim, &segs[k], &u, sampling, visible) {
-                    hits += 1;
+                    hits += u64::from(c.value > 0.0);
                     out[k] += v.power() * c.value;
                 }
             }),
@@ -1076,7 +1077,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(v.channel)]);
                         let medium = media.of(v.channel);
                         if let Some(c) = vp0d(medium, &v.prim, seg, camera, visible) {
-                            hits += 1;
+                            hits += u64::from(c.value > 0.0);
                             out[k] += v.power() * c.value;
                         }
                     });

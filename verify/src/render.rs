@@ -81,8 +81,9 @@ pub struct Summary {
     pub interrupted: bool,
     /// Photon-primitive contributions formed with the isotropic phase function's
     /// constant `1/4π`, folded in at compile time, instead of a phase evaluation: all of
-    /// them ([`PassStats::contributions`]) in an isotropic medium, none under
-    /// Henyey–Greenstein.
+    /// them ([`PassStats::contributions`], those of value above 0) in an isotropic
+    /// medium, none under Henyey–Greenstein. A lower bound: queries that were
+    /// occluded or outside the kernel skip the phase under either.
     pub phase_evaluations_skipped: u64,
     /// Where the render was stopped during its first pass: the pixels that pass
     /// rendered, out of all (the others are black). A pass stopped after others were
@@ -421,24 +422,18 @@ impl DelayedBar {
         }
     }
 
-    /// Ends the bar and clears it from the terminal.
-    pub fn finish(mut self) {
-        self.stop_reveal();
-        self.bar.finish_and_clear();
-    }
+    /// Ends the bar and clears it from the terminal (as dropping it does, on any path).
+    pub fn finish(self) {}
+}
 
-    fn stop_reveal(&mut self) {
+impl Drop for DelayedBar {
+    fn drop(&mut self) {
         drop(self.done.take());
         if let Some(thread) = self.reveal.take() {
             // The thread only waits and sets the draw target: it cannot panic.
             let _ = thread.join();
         }
-    }
-}
-
-impl Drop for DelayedBar {
-    fn drop(&mut self) {
-        self.stop_reveal();
+        self.bar.finish_and_clear();
     }
 }
 

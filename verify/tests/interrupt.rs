@@ -66,47 +66,61 @@ fn a_stop_before_any_pixel_writes_nothing() {
 }
 
 /// Ctrl-C (SIGINT) during a long single-pass render writes the rows it rendered. The
-/// pass (`pt` at 2048×1024, several seconds on this machine) is interrupted after one
-/// second; the sidecar must mark it interrupted and partial, with a whole number of
-/// rows rendered (`pt` renders by rows) and fewer than all.
-#[cfg(unix)]
+/// pass (`pt` at 2048×1024 on one thread: about 15 CPU-s on the 2-core machine this was
+/// written on) is interrupted once the process has used 0.3 s of CPU time, so that its
+/// handler is installed and rows are under way whatever the machine's speed. The
+/// sidecar must mark it interrupted and partial with a whole number of rows (`pt`
+/// renders by rows), fewer than all, and the EXR must hold light in exactly that many
+/// rows (every row of `cornell-fog` sees fog) and black in the others.
+#[cfg(target_os = "linux")]
 #[test]
 fn ctrl_c_in_the_first_pass_writes_the_pixels_rendered() {
     use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let (w, h) = (2048u64, 1024u64);
     let out = scratch("interrupt").join("partial");
     for ext in ["exr", "png", "json"] {
         let _ = std::fs::remove_file(out.with_extension(ext));
     }
     let out_arg = out.to_str().expect("a UTF-8 path");
-    let child = Command::new(env!("CARGO_BIN_EXE_photon-verify"))
+    let resolution = format!("{w}x{h}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_photon-verify"))
         .args([
             "render",
             "cornell-fog",
             "--estimator",
             "pt",
             "--resolution",
-            "2048x1024",
-            "--passes",
-            "1",
-            "--quiet",
-            "--out",
-            out_arg,
+            &resolution,
         ])
+        .args(["--passes", "1", "--quiet", "--out", out_arg])
+        .env("RAYON_NUM_THREADS", "1")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("photon-verify starts");
-    std::thread::sleep(std::time::Duration::from_secs(1));
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+    let pid = child.id();
+    // User and system clock ticks (1/100 s) from /proc (fields 14 and 15).
+    let cpu_ticks = || -> Option<u64> {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        let mut fields = stat[stat.rfind(')')? + 1..].split_whitespace().skip(11);
+        Some(fields.next()?.parse::<u64>().ok()? + fields.next()?.parse::<u64>().ok()?)
+    };
+    let start = Instant::now();
+    while cpu_ticks().is_some_and(|t| t < 30) && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        child.try_wait().expect("wait").is_none(),
+        "the pass ended before it was interrupted"
+    );
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -INT {pid}")])
         .status()
-        .expect("kill runs");
+        .expect("sh runs");
     assert!(status.success(), "SIGINT sent");
     let output = child.wait_with_output().expect("photon-verify ends");
     assert!(output.status.success(), "{}", stderr(&output));
-    for ext in ["exr", "png"] {
-        assert!(out.with_extension(ext).is_file(), "{ext} written");
-    }
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.with_extension("json")).expect("the sidecar"),
     )
@@ -118,7 +132,16 @@ fn ctrl_c_in_the_first_pass_writes_the_pixels_rendered() {
         partial[0].as_u64().expect("pixels"),
         partial[1].as_u64().expect("pixels"),
     );
-    assert_eq!(all, 2048 * 1024);
+    assert_eq!(all, w * h);
     assert!(0 < done && done < all, "{done} of {all}");
-    assert_eq!(done % 2048, 0, "whole rows: {done}");
+    assert_eq!(done % w, 0, "whole rows: {done}");
+    assert!(out.with_extension("png").is_file(), "png written");
+    let image =
+        photon_verify::output::Image::read_exr(&out.with_extension("exr")).expect("the EXR");
+    let lit_rows = image
+        .pixels
+        .chunks(w as usize)
+        .filter(|row| row.iter().any(|p| *p != glam::DVec3::ZERO))
+        .count() as u64;
+    assert_eq!(lit_rows, done / w, "rows with light against rows rendered");
 }

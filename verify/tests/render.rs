@@ -751,8 +751,9 @@ fn a_spot_light_cone_out_of_range_names_file_line_and_field() {
 }
 
 /// Errors found after parsing, in tables whose keys keep no spans, name the key's line:
-/// a sphere's radius (the shapes' flattened geometry; the shape found by its name) and
-/// a spot light's zero direction (the third light, found by its index).
+/// a sphere's radius (the shapes' flattened geometry, found by the shape's index,
+/// also under a spaced and commented header) and a spot light's zero direction (the
+/// third light).
 #[test]
 fn checks_after_parsing_name_the_keys_line() {
     let light =
@@ -773,6 +774,16 @@ fn checks_after_parsing_name_the_keys_line() {
                    cone_angle = 30.0\nintensity = [1.0, 1.0, 1.0]\n",
             "direction = [0.0, 0.0, 0.0]",
             "light[2].direction",
+        ),
+        (
+            // The second of three unnamed shapes, its header spaced and commented.
+            "header.toml",
+            scene_text(GOOD_CAMERA, GOOD_MEDIUM)
+                + "\n[[shape]]\ntype = \"sphere\"\ncentre = [0.0, 0.0, 2.0]\nradius = 0.5\n\
+                   \n[[ shape ]] # the bad one\ntype = \"sphere\"\ncentre = [0.0, 0.0, 2.0]\nradius = 0.0\n\
+                   \n[[shape]]\ntype = \"sphere\"\ncentre = [0.0, 0.0, 2.0]\nradius = -1.0\n",
+            "radius = 0.0",
+            "shape[1].radius",
         ),
     ];
     for (name, text, key_line, field) in cases {

@@ -46,7 +46,10 @@ fn no_shadow_ray_where_nothing_can_occlude() {
 }
 
 /// An isotropic medium forms every contribution with the constant phase, so all of
-/// them count as skipped phase evaluations; `cornell-fog-hg` (g = 0.9) skips none.
+/// them count as skipped phase evaluations; `cornell-fog-hg` (g = 0.9) skips none. (The
+/// first is the count's definition: this guards what reaches the sidecar, and that
+/// the contributions are some but not all of the evaluations, since some camera
+/// segments miss the planes' slabs or are occluded.)
 #[test]
 fn phase_evaluations_are_skipped_only_in_isotropic_media() {
     let iso = summary("cornell-fog", Estimator::Qb1d);

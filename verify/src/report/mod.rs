@@ -453,7 +453,9 @@ pub fn run(mut args: ReportArgs, stop: &AtomicBool) -> Result<Results, String> {
                     Err(_) if stop.load(Ordering::Relaxed) => break 'jobs,
                     Err(e) => return Err(format!("{} {label}: {e}", scene.name)),
                 };
-                if rendered.summary.interrupted && next < args.budgets.len() {
+                if rendered.summary.interrupted
+                    && (next < args.budgets.len() || rendered.summary.partial_pass.is_some())
+                {
                     // A partial run would bias the curves toward short budgets: keep
                     // only the budgets it completed, then stop.
                     push_rows(&mut csv, &mut results.rows, rows)?;
@@ -510,9 +512,11 @@ fn pilot_photons(
         max_primitives: DEFAULT_MAX_PRIMITIVES,
         quiet: true,
     };
-    let t = render::render(scene, &pilot, &options, stop)?
-        .summary
-        .seconds;
+    let summary = render::render(scene, &pilot, &options, stop)?.summary;
+    if summary.partial_pass.is_some() {
+        return Err("interrupted during the pilot pass".into());
+    }
+    let t = summary.seconds;
     let scaled = PILOT as f64 * seconds / t.max(1e-6);
     Ok(scaled.round().clamp(16.0, 1e6) as u64)
 }

@@ -277,45 +277,65 @@ pub fn field_error<T>(
     }
 }
 
-/// Gives an error that names a field but no place (its table kept no spans: the
-/// shapes' flattened geometry, lights' keys, checks across fields) the line of that
-/// field in `text`, where the field's name finds it: `camera.look_at`, `light[2].intensity`,
-/// `shape[1].radius` or `NAME.radius` for the shape named `NAME`, else its table's header.
-pub fn place(mut err: SceneError, text: &str) -> SceneError {
+/// Gives an error that names a field but no place (a light's keys keep no spans, nor do
+/// checks across fields) the line of that field in `text`, where its name finds it:
+/// `camera.look_at`, `medium.g`, `light[2].intensity`; else its table's header line.
+pub fn place(err: SceneError, text: &str) -> SceneError {
+    let at = err.field.as_deref().and_then(|field| {
+        let (table, key) = field.rsplit_once('.').unwrap_or((field, ""));
+        let header = match table.split_once('[') {
+            Some((array, index)) => {
+                let n: usize = index.strip_suffix(']')?.parse().ok()?;
+                headers(text, true, array).nth(n)?
+            }
+            None if table == "camera" || table == "medium" => headers(text, false, table).next()?,
+            None => return None,
+        };
+        Some(key_in_table(text, header, key).unwrap_or(header))
+    });
+    place_at(err, text, at)
+}
+
+/// As [`place`] for an error in the `index`-th `[[array]]` table (a shape's flattened
+/// geometry keeps no spans): the line of the field's last key in that table, else the
+/// table's header.
+pub fn place_in(err: SceneError, text: &str, array: &str, index: usize) -> SceneError {
+    let key = err
+        .field
+        .as_deref()
+        .and_then(|f| f.rsplit('.').next())
+        .unwrap_or("");
+    let at = headers(text, true, array)
+        .nth(index)
+        .map(|h| key_in_table(text, h, key).unwrap_or(h));
+    place_at(err, text, at)
+}
+
+/// `err` at byte `at` of `text`, unless it has a position already.
+fn place_at(mut err: SceneError, text: &str, at: Option<usize>) -> SceneError {
     if err.position.is_none() {
-        let at = err.field.as_deref().and_then(|f| locate(text, f));
         err.position = at.map(|o| line_col(text, o));
     }
     err
 }
 
-/// The byte offset of the line of `field` (see [`place`]) in `text`.
-fn locate(text: &str, field: &str) -> Option<usize> {
-    let (table, key) = field.rsplit_once('.').unwrap_or((field, ""));
-    let header = match table.split_once('[') {
-        Some((array, index)) => {
-            let n: usize = index.strip_suffix(']')?.parse().ok()?;
-            headers(text, &format!("[[{array}]]")).nth(n)?
-        }
-        None => headers(text, &format!("[{table}]"))
-            .next()
-            // A shape named by its `name`.
-            .or_else(|| {
-                let named = format!("\"{table}\"");
-                headers(text, "[[shape]]").find(|&h| {
-                    key_in_table(text, h, "name")
-                        .and_then(|o| text[o..].lines().next())
-                        .and_then(|l| l.split_once('='))
-                        .is_some_and(|(_, v)| v.trim() == named)
-                })
-            })?,
-    };
-    Some(key_in_table(text, header, key).unwrap_or(header))
+/// The table a header line names: `(true, name)` for `[[name]]`, `(false, name)` for
+/// `[name]`, spaces inside the brackets and a trailing comment allowed.
+fn header(line: &str) -> Option<(bool, &str)> {
+    let line = line.split('#').next().unwrap_or("").trim();
+    if let Some(inner) = line.strip_prefix("[[").and_then(|l| l.strip_suffix("]]")) {
+        Some((true, inner.trim()))
+    } else {
+        let inner = line.strip_prefix('[').and_then(|l| l.strip_suffix(']'))?;
+        Some((false, inner.trim()))
+    }
 }
 
-/// The byte offsets of the lines that are exactly `header` (trimmed).
-fn headers<'a>(text: &'a str, header: &'a str) -> impl Iterator<Item = usize> + 'a {
-    line_starts(text).filter(move |&o| text[o..].lines().next().map(str::trim) == Some(header))
+/// The byte offsets of the header lines of the tables `name` (`[[name]]` where
+/// `array`, else `[name]`).
+fn headers<'a>(text: &'a str, array: bool, name: &'a str) -> impl Iterator<Item = usize> + 'a {
+    line_starts(text)
+        .filter(move |&o| text[o..].lines().next().and_then(header) == Some((array, name)))
 }
 
 /// The byte offset of each line of `text`.
@@ -327,22 +347,23 @@ fn line_starts(text: &str) -> impl Iterator<Item = usize> + '_ {
     )
 }
 
-/// The byte offset of the line `key = …` in the table whose header line holds byte
-/// `table`, up to the next header; `None` if `table` is not on a header line or the
-/// table has no such key.
+/// The byte offset of the line `key = …` (the key bare or quoted) in the table whose
+/// header line holds byte `table`, up to the next header; `None` if `table` is not on a
+/// header line or the table has no such key.
 fn key_in_table(text: &str, table: usize, key: &str) -> Option<usize> {
     let start = text[..table.min(text.len())]
         .rfind('\n')
         .map_or(0, |i| i + 1);
-    let mut lines = line_starts(text).skip_while(|&o| o < start);
-    let header = lines.next()?;
-    if !text[header..].trim_start().starts_with('[') {
-        return None;
-    }
+    let mut lines = line_starts(text)
+        .skip_while(|&o| o < start)
+        .map(|o| (o, text[o..].lines().next().unwrap_or("")));
+    header(lines.next()?.1)?;
     lines
-        .map(|o| (o, text[o..].lines().next().unwrap_or("").trim()))
-        .take_while(|(_, l)| !l.starts_with('['))
-        .find(|(_, l)| l.split_once('=').is_some_and(|(k, _)| k.trim() == key))
+        .take_while(|(_, l)| header(l).is_none())
+        .find(|(_, l)| {
+            l.split_once('=')
+                .is_some_and(|(k, _)| k.trim().trim_matches(['"', '\'']) == key)
+        })
         .map(|(o, _)| o)
 }
 

@@ -164,7 +164,8 @@ pub(super) fn build(
             boundary: is_boundary,
         });
         let first = triangles.len();
-        let corners = tessellate(&shape.geometry, file, &label, path)?;
+        let corners = tessellate(&shape.geometry, file, &label, path)
+            .map_err(|e| super::file::place_in(e, text, "shape", i))?;
         for [p0, p1, p2] in corners {
             let (e1, e2) = (p1 - p0, p2 - p0);
             let n = e1.cross(e2);
