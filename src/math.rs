@@ -58,18 +58,6 @@ mod imp {
 
 pub use imp::*;
 
-/// `x · a · b` for non-negative factors, `x` multiplied first by whichever of `a` and
-/// `b` pulls it towards 1 (the smaller where `x ≥ 1`, the larger where `x < 1`): no
-/// partial product then overflows or underflows unless the whole product does (or a
-/// factor is itself subnormal). For products whose factors range widely in both
-/// directions, such as a chord integral, a kernel's normalisation and a weight.
-#[inline]
-#[cfg_attr(not(feature = "points"), allow(dead_code))]
-pub(crate) fn product3(x: f64, a: f64, b: f64) -> f64 {
-    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-    if x >= 1.0 { x * lo * hi } else { x * hi * lo }
-}
-
 /// `|v|` without the overflow or underflow of its square: `√(v·v)` where that square
 /// is a normal finite number, else `m |v / m|` with `m` the largest component (a cold
 /// path, for vectors shorter than about 1e-154 or longer than 1e154). To an ulp or
@@ -446,39 +434,6 @@ mod tests {
             let x = f64::from(k) * core::f64::consts::LN_2;
             let rel = (exp(x) / 2f64.powi(k) - 1.0).abs();
             assert!(rel < 1e-13, "k = {k}: {rel:e}");
-        }
-    }
-
-    /// `product3` against the product's logarithm (a different route: `ln` of each
-    /// factor, summed): over factors from 1e-300 to 1e300 in every combination of
-    /// magnitudes, wherever the product is a normal double (its logarithm inside
-    /// ±708) the result is finite and agrees with it to 1e-12 (two roundings, and the
-    /// error of the logarithms' sum, about 1e-13 relative at ±700), and where the
-    /// product over- or underflows, so does the result. `x · a · b` in the written
-    /// order fails it (1e300 · 1e300 · 1e-300).
-    #[test]
-    fn product3_loses_nothing_a_partial_product_could() {
-        let mags = [
-            1e-300, 1e-200, 1e-150, 1e-20, 0.3, 1.0, 7.0, 1e20, 1e150, 1e200, 1e300,
-        ];
-        for &x in &mags {
-            for &a in &mags {
-                for &b in &mags {
-                    let got = product3(x, a, b);
-                    let ln = x.ln() + a.ln() + b.ln();
-                    if ln.abs() < 708.0 {
-                        let want = libm::exp(ln);
-                        assert!(
-                            got.is_finite() && ((got - want) / want).abs() < 1e-12,
-                            "{x:e} {a:e} {b:e}: {got:e} against {want:e}"
-                        );
-                    } else if ln > 710.0 {
-                        assert!(got == f64::INFINITY, "{x:e} {a:e} {b:e}: {got:e}");
-                    } else if ln < -746.0 {
-                        assert!(got == 0.0, "{x:e} {a:e} {b:e}: {got:e}");
-                    }
-                }
-            }
         }
     }
 }

@@ -5,7 +5,6 @@ use glam::DVec3;
 use super::{Contribution, Medium, at_point};
 use crate::geometry::{Segment, ball_chord_local};
 use crate::kernel::Kernel;
-use crate::math;
 use crate::phase::Phase;
 use crate::transmittance::{affine_chord_integral, transmittance};
 
@@ -136,12 +135,12 @@ pub fn pb2d<P: Phase>(
 /// `None` if the segment misses the ball or `r` is not positive. The chord integral
 /// is [`chord_integral`](crate::transmittance::chord_integral)'s, taken in the local
 /// parameter of the ball's centre: accurate from optical depth 1e-12 to 1e4, and for a
-/// ball far from the camera. The three factors `∫`, `K₃` and `f_p σ_s/σ_t Φ` are
-/// multiplied in an order that pulls `∫` towards 1 first (by the smaller of the two
-/// others where `∫ ≥ 1`, else by the larger): no
-/// partial product over- or underflows unless the value does, so a ball of radius 1e6
-/// behind an optical depth of 700 (`K₃ ∫` ≈ 1e-325) and one of 1e9 in a thin medium under
-/// a weight of 1e303 (`Φ ∫` ≈ 1e312) keep their values.
+/// ball far from the camera. The product is formed weight first, `(f_p σ_s/σ_t Φ · ∫) ·
+/// K₃`, so that a ball of radius 1e6 (`K₃` ≈ 2e-19) behind an optical depth of 700
+/// keeps its value for a photon weight of 1 or more (`K₃ ∫` alone underflows there).
+/// `None` where `f_p σ_s/σ_t Φ · ∫` overflows, which needs a weight and a chord
+/// integral (at most the chord's length) whose product exceeds about 1e309: a weight
+/// of 1e303 over a ball of radius 1e9 in a thin medium.
 #[inline]
 pub fn pb3d<P: Phase>(
     medium: &Medium<P>,
@@ -155,6 +154,11 @@ pub fn pb3d<P: Phase>(
     let sigma_t = medium.sigma_t();
     let (lo, hi) = (chord.span.s_minus, chord.span.s_plus);
     let integral = affine_chord_integral(sigma_t * chord.s_ref, sigma_t, lo, hi)?;
-    let value = math::product3(integral, k, photon.scattered(medium, seg.dir())?);
+    // The weight first, then the integral, then the kernel's normalisation, as the
+    // other chord estimators order their products: `K₃ ∫` of a large ball under a
+    // dense medium underflows where the whole value does not. (An order chosen per
+    // query by the factors' sizes, which also avoids the overflow below, made `pb3d`
+    // with Henyey–Greenstein 13 % slower: 51.9 → 58.7 ns.)
+    let value = photon.scattered(medium, seg.dir())? * integral * k;
     Contribution::finite(value, chord.global, 1.0, 0)
 }
