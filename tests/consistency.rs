@@ -1825,10 +1825,10 @@ fn camera_weight_infinite_is_refused() {
 /// The Jacobians and edges of primitives with edges near the ends of the accepted
 /// range (1e-150 and 1e150), and the refusal of edges whose squares leave the normal
 /// range (1e-160, 1e160), where the queries' lengths `√(v·v)` would be wrong (a 1e-160
-/// edge gave the volume Jacobian 6e-6 off, a 1e-163 one ∞ and `vp0d` 0). Route:
-/// `|det[w_a, w_b, w_d]|` and `|w_a × w_b|` do not depend on the edges' lengths, so each
-/// must equal that of the same primitive with unit edges, and each edge's length is the
-/// one given (both to a few ulp).
+/// edge gave the volume Jacobian 6e-6 off, a 1e-163 one ∞ and `vp0d` 0). Route: the
+/// Jacobian `|det[w_a, w_b, w_d]|` does not depend on the edges' lengths, so at every
+/// scale it must equal glam's determinant of the unit directions, and each edge's
+/// length is the one given (both to a few ulp).
 #[test]
 fn jacobians_and_edges_hold_at_extreme_edge_scales() {
     let (wa, wb, wd) = (
@@ -1848,7 +1848,7 @@ fn jacobians_and_edges_hold_at_extreme_edge_scales() {
     let plane = |la: f64, lb: f64| {
         PhotonPlane::new(DVec3::ZERO, Edge::short(wa, la), Edge::short(wb, lb), 1.0)
     };
-    let unit = volume([1.0; 3]).expect("a unit volume").jacobian();
+    let unit = glam::DMat3::from_cols(wa, wb, wd).determinant().abs();
     let close = |got: f64, want: f64| (got - want).abs() <= 8.0 * f64::EPSILON * want;
     for scale in [1e-150_f64, 1e150] {
         for lengths in [

@@ -191,13 +191,14 @@ impl Edge {
             && self.decay.is_finite()
     }
 
-    /// Whether the edge's length has a normal square (about 1.5e-154 to 1.3e154), so
-    /// that the lengths a plane or volume takes of its edge vectors, `√(v·v)`, are
-    /// exact to an ulp or two.
+    /// Whether the edge can be a side of a plane or volume: [valid](Self::is_valid), and
+    /// its length's square a normal number (about 1.5e-154 to 1.3e154), so that the
+    /// lengths those primitives take of their edge vectors, `√(v·v)`, are exact to an
+    /// ulp or two.
     #[inline]
     #[cfg_attr(not(any(feature = "planes", feature = "volumes")), allow(dead_code))]
-    pub(crate) fn has_normal_square(&self) -> bool {
-        crate::math::is_normal_square(self.length * self.length)
+    pub(crate) fn is_valid_side(&self) -> bool {
+        self.is_valid() && crate::math::is_normal_square(self.length * self.length)
     }
 
     /// The edge along `v` whose whole optical depth is `depth`: direction `v/|v|`,
@@ -254,6 +255,14 @@ impl Contribution {
             shadow_rays,
         })
     }
+}
+
+/// Whether `camera = (s, Tr(s)/p(s))` is a camera point of `seg` with a usable weight:
+/// `s` in the segment, the weight finite and non-negative.
+#[inline]
+#[cfg_attr(not(any(feature = "points", feature = "volumes")), allow(dead_code))]
+pub(crate) fn is_camera_point(seg: &crate::geometry::Segment, (s, weight): (f64, f64)) -> bool {
+    s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0 && weight.is_finite()
 }
 
 /// `Chord { s, s }`.

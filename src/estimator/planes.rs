@@ -144,9 +144,7 @@ impl PhotonPlane<ShortEdges> {
 
 impl<D: EdgeDepths> PhotonPlane<D> {
     fn build(origin: DVec3, a: Edge, b: Edge, weight: f64) -> Option<Self> {
-        let edges_ok =
-            a.is_valid() && b.is_valid() && a.has_normal_square() && b.has_normal_square();
-        if !(edges_ok && weight >= 0.0 && weight.is_finite()) {
+        if !(a.is_valid_side() && b.is_valid_side() && weight >= 0.0 && weight.is_finite()) {
             return None;
         }
         let depth = D::from_depths([a.decay * a.length, b.decay * b.length])?;

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::{Contribution, Medium, at_point};
+use super::{Contribution, Medium, at_point, is_camera_point};
 use crate::geometry::{Segment, ball_chord_local};
 use crate::kernel::Kernel;
 use crate::phase::Phase;
@@ -86,10 +86,10 @@ pub fn pp3d<P: Phase>(
     kernel: Kernel,
     r: f64,
 ) -> Option<Contribution> {
-    let (s, weight) = camera;
-    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0 && weight.is_finite()) {
+    if !is_camera_point(seg, camera) {
         return None;
     }
+    let (s, weight) = camera;
     let k = kernel.k3((photon.position - seg.at(s)).length(), r)?;
     let value = k * photon.scattered(medium, seg.dir())? * weight;
     Contribution::finite(value, at_point(s), 1.0, 0)

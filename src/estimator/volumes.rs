@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::{Contribution, Edge, Medium, at_point};
+use super::{Contribution, Edge, Medium, at_point, is_camera_point};
 use crate::control_variate::{ChordSampling, estimate_value};
 use crate::geometry::{Affine, Parallelepiped, Segment};
 use crate::math;
@@ -41,8 +41,7 @@ impl PhotonVolume {
     #[must_use]
     pub fn new(origin: DVec3, a: Edge, b: Edge, d: Edge, weight: f64) -> Option<Self> {
         let edges = [a, b, d];
-        let edges_ok = edges.iter().all(|e| e.is_valid() && e.has_normal_square());
-        if !(edges_ok && weight >= 0.0 && weight.is_finite()) {
+        if !(edges.iter().all(Edge::is_valid_side) && weight >= 0.0 && weight.is_finite()) {
             return None;
         }
         let frame = Parallelepiped::new(origin, a.vector(), b.vector(), d.vector())?;
@@ -145,10 +144,10 @@ pub fn vp0d<P: Phase>(
     camera: (f64, f64),
     mut visible: impl FnMut(DVec3, DVec3, f64) -> bool,
 ) -> Option<Contribution> {
-    let (s, weight) = camera;
-    if !(s >= seg.s_min() && s <= seg.s_max() && weight >= 0.0 && weight.is_finite()) {
+    if !is_camera_point(seg, camera) {
         return None;
     }
+    let (s, weight) = camera;
     let c = volume.frame.coordinates(seg.at(s));
     if !c.iter().all(|x| (0.0..=1.0).contains(x)) {
         return None;
