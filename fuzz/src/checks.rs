@@ -1993,13 +1993,42 @@ fn factors_ok(factors: &[f64]) -> bool {
 }
 
 fn value_close(got: f64, want: f64, rel: f64) -> bool {
+    value_close_abs(got, want, rel, f64::MIN_POSITIVE)
+}
+
+/// [`value_close`] with an absolute allowance `abs` beside the relative one.
+fn value_close_abs(got: f64, want: f64, rel: f64, abs: f64) -> bool {
     // Beyond this the exponent is uncertain by more than the value's own scale (a
     // decay of 1e83 times a coordinate error of 1e-16 moves `exp` by e^{1e67}): the
     // value is ill-conditioned and only its finiteness is asserted.
     if !(want.abs() < FUZZ_MAX_MAGNITUDE) || !(rel <= FUZZ_VALUE_MAX_REL) {
         return got.is_finite();
     }
-    got.is_finite() && !((got - want).abs() > rel * want.abs() + f64::MIN_POSITIVE)
+    got.is_finite() && !((got - want).abs() > rel * want.abs() + abs)
+}
+
+/// The naive chord estimate `Δ/N Σ T(s_i)` over the visible samples' exponents
+/// `E(s_i)` (`T = e^{−E}`), times `prefactor`, and the absolute error it may carry
+/// beside the relative one. The crate, like this sum, forms each term before the
+/// prefactor multiplies it (as it documents): a term whose exponent exceeds 708 is
+/// subnormal and rounded to its absolute resolution, 2^-1074, once in `exp` here and
+/// there, and once per later product or quotient of the crate's that stays subnormal
+/// (`Δ ·`, `/ N`), each then scaled by the factors after it.
+fn naive_estimate(
+    exponents: impl Iterator<Item = f64>,
+    prefactor: f64,
+    length: f64,
+    n: usize,
+) -> (f64, f64) {
+    let (mut sum, mut terms) = (0.0, 0.0);
+    for e in exponents {
+        sum += (-e).exp();
+        terms += 1.0;
+    }
+    let n = n as f64;
+    let value = sum * prefactor * length / n;
+    let subnormal = f64::from_bits(1) * prefactor * (terms + 2.0 + terms * length / n);
+    (value, subnormal + f64::MIN_POSITIVE)
 }
 
 /// `∫_{s0}^{s1} exp(−E(s)) ds` for an affine `E` with `E(s0) = e0`, `E(s1) = e1`,
@@ -3190,27 +3219,16 @@ fn check_qb1d_route(case: &PlaneEstCase, from_view: bool) {
         ),
         ChordSampling::Naive => {
             // Naive: Δ/N Σ V_i T(s_i), each term by the independent exponent.
-            let n = u.len() as f64;
-            let terms = (0..u.len()).filter(|&i| vis.answer(i)).count() as f64;
-            let want: f64 = u
+            let exponents = u
                 .iter()
                 .enumerate()
                 .filter(|&(i, _)| vis.answer(i))
-                .map(|(_, &ui)| (-(e_c + rate_e * lr.lerp(ui))).exp())
-                .sum::<f64>()
-                * prefactor
-                * lr.length()
-                / n;
+                .map(|(_, &ui)| e_c + rate_e * lr.lerp(ui));
+            let (want, abs) = naive_estimate(exponents, prefactor, lr.length(), u.len());
             let rel = rel + value_rel(e0.abs().max(e1.abs()), 0.0);
-            // Both sides form the terms `T(s_i)` before the prefactor multiplies them
-            // (as the crate documents): a term whose exponent exceeds 708 is subnormal
-            // and rounded to its absolute resolution, 2^-1074, once in `exp` and once
-            // per later product or quotient that stays subnormal (the crate's `Δ ·`
-            // and `/ N`), each then scaled by the factors after it.
-            let subnormal = f64::from_bits(1) * prefactor * (terms + 2.0 + terms * lr.length() / n);
             assert!(
-                value_close(c.value, want, rel) || (c.value - want).abs() <= rel * want + subnormal,
-                "{name} naive {:?} differs from {want:?} (rel bound {rel:e}, subnormal {subnormal:e})\n{case:?}",
+                value_close_abs(c.value, want, rel, abs),
+                "{name} naive {:?} differs from {want:?} (rel bound {rel:e}, abs {abs:e})\n{case:?}",
                 c.value
             );
         }
@@ -3539,15 +3557,14 @@ pub fn check_vb(case: &VolumeEstCase) {
             c.value
         ),
         ChordSampling::Naive => {
-            let want = u
+            let exponents = u
                 .iter()
                 .zip(&visible_i)
                 .filter(|&(_, &v)| v)
-                .map(|(&ui, _)| (-(e_c + rate_e * lr.lerp(ui))).exp())
-                .sum::<f64>()
-                * prefactor
-                * lr.length()
-                / u.len() as f64;
+                .map(|(&ui, _)| e_c + rate_e * lr.lerp(ui));
+            // Relative only: vb's check does not yet allow the subnormal terms'
+            // absolute error that qb1d's does (and the crate documents for both).
+            let (want, _) = naive_estimate(exponents, prefactor, lr.length(), u.len());
             let rel = rel_l + value_rel(l0.abs().max(l1.abs()), 0.0);
             assert!(
                 value_close(c.value, want, rel),
