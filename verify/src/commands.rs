@@ -296,9 +296,8 @@ pub fn probe(args: ProbeArgs) -> Result<(), String> {
         Budget::Seconds(args.time),
         args.samples.max(1),
         &stop,
-    );
+    )?;
     bar.finish();
-    let result = result?;
     println!(
         "{}",
         serde_json::to_string_pretty(&result).map_err(|e| e.to_string())?

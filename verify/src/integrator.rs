@@ -971,8 +971,7 @@ fn volume<P: Phase + Send + Sync>(
     prims.beams.for_each_candidate_batch(tile, segs, |_, b, k| {
         evals += 1;
         if let Some(c) = bb1d(media.of(b.channel), &b.prim, &segs[k], kernel, r) {
-            hits += u64::from(c.value > 0.0);
-            out[k] += b.power() * c.value;
+            gather(&mut out[k], &mut hits, b.power(), c.value);
         }
     });
     match settings.estimator {
@@ -985,8 +984,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(p.channel)]);
                         let medium = media.of(p.channel);
                         if let Some(c) = pp3d(medium, &p.prim, seg, camera, kernel, r) {
-                            hits += u64::from(c.value > 0.0);
-                            out[k] += p.power() * c.value;
+                            gather(&mut out[k], &mut hits, p.power(), c.value);
                         }
                     });
                 }
@@ -1005,8 +1003,7 @@ fn volume<P: Phase + Send + Sync>(
                         pb3d(medium, &p.prim, &segs[k], r)
                     };
                     if let Some(c) = c {
-                        hits += u64::from(c.value > 0.0);
-                        out[k] += p.power() * c.value;
+                        gather(&mut out[k], &mut hits, p.power(), c.value);
                     }
                 });
         }
@@ -1046,8 +1043,7 @@ fn volume<P: Phase + Send + Sync>(
                 };
                 // The kernel weight is the grey part of the power, the group's chroma the rest.
                 if let Some(c) = c {
-                    hits += u64::from(c.value > 0.0);
-                    out[k] += *chroma * c.value;
+                    gather(&mut out[k], &mut hits, *chroma, c.value);
                 }
             },
         );
@@ -1062,8 +1058,7 @@ fn volume<P: Phase + Send + Sync>(
                 let u = [rngs[batch.pixel[k]].uniform()];
                 let medium = media.of(v.channel);
                 if let Some(c) = vb(medium, &v.prim, &segs[k], &u, sampling, visible) {
-                    hits += u64::from(c.value > 0.0);
-                    out[k] += v.power() * c.value;
+                    gather(&mut out[k], &mut hits, v.power(), c.value);
                 }
             }),
         Estimator::Vp0d => {
@@ -1077,8 +1072,7 @@ fn volume<P: Phase + Send + Sync>(
                         let camera = (s, weights[usize::from(v.channel)]);
                         let medium = media.of(v.channel);
                         if let Some(c) = vp0d(medium, &v.prim, seg, camera, visible) {
-                            hits += u64::from(c.value > 0.0);
-                            out[k] += v.power() * c.value;
+                            gather(&mut out[k], &mut hits, v.power(), c.value);
                         }
                     });
                 }
@@ -1090,6 +1084,14 @@ fn volume<P: Phase + Send + Sync>(
     counters.contributions.fetch_add(hits, Ordering::Relaxed);
     counters.shadow_rays.fetch_add(rays, Ordering::Relaxed);
     counters.skipped.fetch_add(skipped, Ordering::Relaxed);
+}
+
+/// Adds a kernel contribution `value` of a primitive of power `power` to a segment's
+/// radiance, counting it in `hits` where it carried light.
+#[inline(always)]
+fn gather(radiance: &mut DVec3, hits: &mut u64, power: DVec3, value: f64) {
+    *hits += u64::from(value > 0.0);
+    *radiance += power * value;
 }
 
 /// What can block a volume's shadow rays.

@@ -456,7 +456,16 @@ fn progress(options: &RenderOptions) -> DelayedBar {
 /// CPU seconds of this process so far, user and system, from `/proc/self/stat` (fields
 /// 14 and 15, in clock ticks of 1/100 s, Linux's `USER_HZ` on every architecture).
 pub fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    cpu_seconds_at("/proc/self/stat")
+}
+
+/// [`cpu_seconds`] of the process `pid` (a child, say).
+pub fn cpu_seconds_of(pid: u32) -> Option<f64> {
+    cpu_seconds_at(&format!("/proc/{pid}/stat"))
+}
+
+fn cpu_seconds_at(path: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(path).ok()?;
     // The command name (field 2) is parenthesised and may hold spaces: count from the
     // last ')'.
     let rest = &stat[stat.rfind(')')? + 1..];

@@ -100,14 +100,10 @@ fn ctrl_c_in_the_first_pass_writes_the_pixels_rendered() {
         .spawn()
         .expect("photon-verify starts");
     let pid = child.id();
-    // User and system clock ticks (1/100 s) from /proc (fields 14 and 15).
-    let cpu_ticks = || -> Option<u64> {
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-        let mut fields = stat[stat.rfind(')')? + 1..].split_whitespace().skip(11);
-        Some(fields.next()?.parse::<u64>().ok()? + fields.next()?.parse::<u64>().ok()?)
-    };
     let start = Instant::now();
-    while cpu_ticks().is_some_and(|t| t < 30) && start.elapsed() < Duration::from_secs(60) {
+    while photon_verify::render::cpu_seconds_of(pid).is_some_and(|t| t < 0.3)
+        && start.elapsed() < Duration::from_secs(60)
+    {
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(

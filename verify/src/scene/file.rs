@@ -237,9 +237,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneFile, SceneError> {
 /// The dotted name (`table.key`) of the `key = value` line holding byte `offset`, with
 /// the nearest `[table]` or `[[table]]` header above it; `None` off such a line.
 fn field_at(text: &str, offset: usize) -> Option<String> {
-    let start = text[..offset.min(text.len())]
-        .rfind('\n')
-        .map_or(0, |i| i + 1);
+    let start = line_start(text, offset);
     let line = text[start..].lines().next()?;
     let key = line.split_once('=')?.0.trim();
     if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
@@ -248,9 +246,8 @@ fn field_at(text: &str, offset: usize) -> Option<String> {
     let table = text[..start]
         .lines()
         .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        .find_map(header)
+        .map(|(_, name)| name);
     Some(match table {
         Some(t) => format!("{t}.{key}"),
         None => key.to_string(),
@@ -281,39 +278,37 @@ pub fn field_error<T>(
 /// checks across fields) the line of that field in `text`, where its name finds it:
 /// `camera.look_at`, `medium.g`, `light[2].intensity`; else its table's header line.
 pub fn place(err: SceneError, text: &str) -> SceneError {
-    let at = err.field.as_deref().and_then(|field| {
-        let (table, key) = field.rsplit_once('.').unwrap_or((field, ""));
-        let header = match table.split_once('[') {
+    let header = err.field.as_deref().and_then(|field| {
+        let table = field.rsplit_once('.').map_or(field, |(table, _)| table);
+        match table.split_once('[') {
             Some((array, index)) => {
                 let n: usize = index.strip_suffix(']')?.parse().ok()?;
-                headers(text, true, array).nth(n)?
+                headers(text, true, array).nth(n)
             }
-            None if table == "camera" || table == "medium" => headers(text, false, table).next()?,
-            None => return None,
-        };
-        Some(key_in_table(text, header, key).unwrap_or(header))
+            None if table == "camera" || table == "medium" => headers(text, false, table).next(),
+            None => None,
+        }
     });
-    place_at(err, text, at)
+    place_under(err, text, header)
 }
 
 /// As [`place`] for an error in the `index`-th `[[array]]` table (a shape's flattened
-/// geometry keeps no spans): the line of the field's last key in that table, else the
-/// table's header.
+/// geometry keeps no spans).
 pub fn place_in(err: SceneError, text: &str, array: &str, index: usize) -> SceneError {
-    let key = err
-        .field
-        .as_deref()
-        .and_then(|f| f.rsplit('.').next())
-        .unwrap_or("");
-    let at = headers(text, true, array)
-        .nth(index)
-        .map(|h| key_in_table(text, h, key).unwrap_or(h));
-    place_at(err, text, at)
+    let header = headers(text, true, array).nth(index);
+    place_under(err, text, header)
 }
 
-/// `err` at byte `at` of `text`, unless it has a position already.
-fn place_at(mut err: SceneError, text: &str, at: Option<usize>) -> SceneError {
+/// `err`, unless it has a position already, at the line of its field's last key in the
+/// table whose header line starts at byte `header`, else at the header.
+fn place_under(mut err: SceneError, text: &str, header: Option<usize>) -> SceneError {
     if err.position.is_none() {
+        let key = err
+            .field
+            .as_deref()
+            .and_then(|f| f.rsplit('.').next())
+            .unwrap_or("");
+        let at = header.map(|h| key_in_table(text, h, key).unwrap_or(h));
         err.position = at.map(|o| line_col(text, o));
     }
     err
@@ -338,6 +333,13 @@ fn headers<'a>(text: &'a str, array: bool, name: &'a str) -> impl Iterator<Item 
         .filter(move |&o| text[o..].lines().next().and_then(header) == Some((array, name)))
 }
 
+/// The byte offset of the start of the line holding byte `offset`.
+fn line_start(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1)
+}
+
 /// The byte offset of each line of `text`.
 fn line_starts(text: &str) -> impl Iterator<Item = usize> + '_ {
     std::iter::once(0).chain(
@@ -351,9 +353,7 @@ fn line_starts(text: &str) -> impl Iterator<Item = usize> + '_ {
 /// header line holds byte `table`, up to the next header; `None` if `table` is not on a
 /// header line or the table has no such key.
 fn key_in_table(text: &str, table: usize, key: &str) -> Option<usize> {
-    let start = text[..table.min(text.len())]
-        .rfind('\n')
-        .map_or(0, |i| i + 1);
+    let start = line_start(text, table);
     let mut lines = line_starts(text)
         .skip_while(|&o| o < start)
         .map(|o| (o, text[o..].lines().next().unwrap_or("")));
